@@ -1,0 +1,1 @@
+"""Controllers (PID, FAPID, FLC, DFFL) and stability certificates."""

@@ -1,0 +1,164 @@
+"""Compiled control laws of one loop: PID, fuzzy adaptive PID (FAPID), Mamdani FLC and DFFL.
+
+A loop is described by a parameter row ``cp`` (float64, ``N_CP`` entries, indices ``C_*``) and carries an explicit
+state row ``cs`` (float64, ``N_CS`` entries, indices ``S_*``). One sample of a loop is two calls:
+
+1. :func:`loop_command` computes the command from the error ``e = reference - measurement`` and the measurement;
+2. :func:`loop_update` advances the integrator once the actuator has said what it could apply (anti-windup).
+
+Common front end (the same for every type, so the comparison is fair): the error rate ``ec`` is the first-order
+filtered difference of the error, ``ec_k = a ec_{k-1} + (e_k - e_{k-1}) / (Tf + Ts)``, ``a = Tf / (Tf + Ts)``
+(backward Euler of ``s / (Tf s + 1)``); angle errors are wrapped to (-pi, pi] before differencing.
+
+PID (parallel form): ``v = Kp e + I + Kd ec`` (or ``- Kd dy/dt`` with derivative on measurement), where ``I`` is
+the integral of ``Ki e``, so a change of gains does not bump the output. The command ``sign * v`` is clamped to
+``[lo, hi]``. Anti-windup: conditional integration (stop integrating while saturated and the error pushes further
+into saturation) or back-calculation (``I += Ts kt (u_sat - v)``).
+
+FAPID: ``K = K0 + dK * f(Ke e, Kec ec)`` for each of Kp, Ki, Kd, with ``f`` a fuzzy system of the bank, then each
+gain is projected into its certified interval ``[K_lo, K_hi]`` (never outside it).
+
+FLC: ``v = Ku f(Ke e, Kec ec)`` (absolute, PD-like) or ``v_k = u_{k-1} + Ts Ku f`` (incremental, PI-like).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from auvtrack.fuzzy.compiled import fuzzy_eval
+
+# controller types
+CT_OFF, CT_PID, CT_FAPID, CT_FLC, CT_DFFL = 0, 1, 2, 3, 4
+CONTROLLER_TYPES = {"off": CT_OFF, "PID": CT_PID, "FAPID": CT_FAPID, "FLC": CT_FLC, "DFFL": CT_DFFL}
+AW_NONE, AW_CONDITIONAL, AW_BACK_CALCULATION = 0, 1, 2
+
+# parameter row
+(C_TYPE, C_KP, C_KI, C_KD, C_TF, C_LO, C_HI, C_SIGN, C_DMEAS, C_AW, C_KT, C_ANGLE,
+ C_KE, C_KEC, C_DKP, C_DKI, C_DKD, C_KP_LO, C_KP_HI, C_KI_LO, C_KI_HI, C_KD_LO, C_KD_HI,
+ C_FZ0, C_FZ1, C_FZ2, C_TABLE, C_KU, C_FLC_INC, C_DF1, C_DF2) = range(31)  # fmt: skip
+N_CP = 31
+
+# state row
+(S_I, S_EPREV, S_EC, S_YPREV, S_DY, S_INIT, S_UPREV, S_KP, S_KI, S_KD,
+ S_RPREV, S_RD, S_RDPREV, S_RDD, S_V, S_E) = range(16)  # fmt: skip
+N_CS = 16
+
+
+@njit(cache=True, inline="always")
+def wrap_angle(a):
+    """Wrap an angle to (-pi, pi] [rad]."""
+    w = math.fmod(a + math.pi, 2.0 * math.pi)
+    if w <= 0.0:
+        w += 2.0 * math.pi
+    return w - math.pi
+
+
+@njit(cache=True, inline="always")
+def _clamp(x, lo, hi):
+    return min(max(x, lo), hi)
+
+
+@njit(cache=True)
+def front_end(cp, cs, e, y, ts):
+    """Update the filtered error rate ``ec`` and measurement rate; returns ``ec``."""
+    if cs[S_INIT] == 0.0:
+        cs[S_EPREV] = e
+        cs[S_YPREV] = y
+        cs[S_EC] = 0.0
+        cs[S_DY] = 0.0
+        cs[S_INIT] = 1.0
+    tf = cp[C_TF]
+    a = tf / (tf + ts)
+    b = 1.0 / (tf + ts)
+    de = e - cs[S_EPREV]
+    dy = y - cs[S_YPREV]
+    if cp[C_ANGLE] != 0.0:
+        de = wrap_angle(de)
+        dy = wrap_angle(dy)
+    cs[S_EC] = a * cs[S_EC] + b * de
+    cs[S_DY] = a * cs[S_DY] + b * dy
+    cs[S_EPREV] = e
+    cs[S_YPREV] = y
+    cs[S_E] = e
+    return cs[S_EC]
+
+
+@njit(cache=True)
+def scheduled_gains(cp, cs, bank, e, ec):
+    """Gains of a PID or FAPID loop at this sample (FAPID: K0 + dK, projected into the certified box)."""
+    kp, ki, kd = cp[C_KP], cp[C_KI], cp[C_KD]
+    if cp[C_TYPE] == CT_FAPID:
+        en = cp[C_KE] * e
+        ecn = cp[C_KEC] * ec
+        tab = cp[C_TABLE] != 0.0
+        kp = _clamp(kp + cp[C_DKP] * fuzzy_eval(bank, int(cp[C_FZ0]), en, ecn, tab), cp[C_KP_LO], cp[C_KP_HI])
+        ki = _clamp(ki + cp[C_DKI] * fuzzy_eval(bank, int(cp[C_FZ1]), en, ecn, tab), cp[C_KI_LO], cp[C_KI_HI])
+        kd = _clamp(kd + cp[C_DKD] * fuzzy_eval(bank, int(cp[C_FZ2]), en, ecn, tab), cp[C_KD_LO], cp[C_KD_HI])
+    cs[S_KP], cs[S_KI], cs[S_KD] = kp, ki, kd
+    return kp, ki, kd
+
+
+@njit(cache=True)
+def loop_command(cp, cs, bank, e, y, ts):
+    """Command of a PID, FAPID or FLC loop for error ``e`` and measurement ``y`` (clamped to [lo, hi])."""
+    ec = front_end(cp, cs, e, y, ts)
+    typ = cp[C_TYPE]
+    if typ == CT_FLC:
+        f = fuzzy_eval(bank, int(cp[C_FZ0]), cp[C_KE] * e, cp[C_KEC] * ec, cp[C_TABLE] != 0.0)
+        v = cp[C_KU] * f
+        if cp[C_FLC_INC] != 0.0:
+            v = cs[S_UPREV] + ts * v
+        cs[S_KP], cs[S_KI], cs[S_KD] = 0.0, 0.0, 0.0
+    else:
+        kp, ki, kd = scheduled_gains(cp, cs, bank, e, ec)
+        rate = -cs[S_DY] if cp[C_DMEAS] != 0.0 else ec
+        v = kp * e + cs[S_I] + kd * rate
+    cs[S_V] = v
+    return _clamp(cp[C_SIGN] * v, cp[C_LO], cp[C_HI])
+
+
+@njit(cache=True)
+def loop_update(cp, cs, u_sat, ts):
+    """Advance the integrator after the actuator applied ``u_sat`` (in output units, after all limits)."""
+    u_pid = cp[C_SIGN] * u_sat  # back to the controller's own sign
+    cs[S_UPREV] = u_pid
+    if cp[C_TYPE] == CT_FLC:
+        return
+    v = cs[S_V]
+    inc = cs[S_KI] * cs[S_E]
+    aw = cp[C_AW]
+    if aw == AW_CONDITIONAL:
+        if (v > u_pid and inc > 0.0) or (v < u_pid and inc < 0.0):
+            inc = 0.0
+        cs[S_I] += ts * inc
+    elif aw == AW_BACK_CALCULATION:
+        kt = cp[C_KT]
+        if kt <= 0.0:
+            kt = cs[S_KI] / cs[S_KP] if cs[S_KP] > 0.0 else 0.0
+        cs[S_I] += ts * (inc + kt * (u_pid - v))
+    else:
+        cs[S_I] += ts * inc
+
+
+@njit(cache=True)
+def reference_rates(cp, cs, r, ts):
+    """Filtered first and second derivatives of a reference signal (for DFFL); angles wrapped."""
+    if cs[S_INIT] == 0.0:
+        cs[S_RPREV] = r
+        cs[S_RD] = 0.0
+        cs[S_RDPREV] = 0.0
+        cs[S_RDD] = 0.0
+        cs[S_INIT] = 1.0
+    tf = cp[C_TF]
+    a = tf / (tf + ts)
+    b = 1.0 / (tf + ts)
+    dr = r - cs[S_RPREV]
+    if cp[C_ANGLE] != 0.0:
+        dr = wrap_angle(dr)
+    cs[S_RD] = a * cs[S_RD] + b * dr
+    cs[S_RDD] = a * cs[S_RDD] + b * (cs[S_RD] - cs[S_RDPREV])
+    cs[S_RPREV] = r
+    cs[S_RDPREV] = cs[S_RD]
+    return cs[S_RD], cs[S_RDD]

@@ -1,0 +1,1 @@
+"""Fuzzy inference: membership functions, rule tables as data, Mamdani inference, lookup tables."""

@@ -1,0 +1,133 @@
+"""Actuators: thruster, stern plane and rudder, with saturation, optional rate limits and first-order lag.
+
+The paper limits tau_u to +-700 N, tau_r to +-1000 N m and the stern-plane angle to +-30 degrees but gives no map
+from plane angle to pitch moment (paper-notes section 3). We offer two maps:
+
+``"constant"`` (default)
+    tau_q = M_delta * delta with ``M_delta = 1000 / (30 deg)`` = 1909.86 N m/rad, so that the full plane gives the
+    same +-1000 N m authority as the rudder. This keeps the pitch channel's authority independent of speed, like
+    the paper's model, whose tau_q enters the pitch equation directly.
+``"speed_squared"``
+    tau_q = M_delta_uu * u|u| * delta: a lift moment that vanishes at rest (more realistic, harder to control).
+
+Each actuator is processed once per controller sample, in this order: saturate the command, then move the actual
+value toward it through a first-order lag (exact discretisation, ``1 - exp(-Ts/T)``) and a rate limit. The
+result is held over the sample (zero-order hold). Defaults: no lag and no rate limit, because the paper neglects
+actuator dynamics (Section 4.1).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from pydantic import BaseModel, ConfigDict, Field
+
+A_TAUU_MAX, A_TAUR_MAX, A_DELTA_MAX, A_PLANE_MAP, A_PLANE_K = 0, 1, 2, 3, 4
+A_RATE_U, A_RATE_D, A_RATE_R, A_LAG_U, A_LAG_D, A_LAG_R = 5, 6, 7, 8, 9, 10
+N_ACT = 11
+PLANE_CONSTANT, PLANE_SPEED_SQUARED = 0, 1
+
+_DEFAULT_PLANE_GAIN = 1000.0 / math.radians(30.0)
+
+
+class ActuatorConfig(BaseModel):
+    """Limits and dynamics of the three actuators (SI units; the plane angle in degrees at this boundary)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=True)
+
+    tau_u_max: float = Field(700.0, gt=0, description="Thrust saturation |tau_u| <= tau_u_max [N].")
+    tau_r_max: float = Field(1000.0, gt=0, description="Rudder moment saturation |tau_r| <= tau_r_max [N m].")
+    plane_max_deg: float = Field(30.0, gt=0, le=90, description="Stern-plane angle limit [deg].")
+    plane_map: Literal["constant", "speed_squared"] = Field(
+        "constant", description="Plane-angle to pitch-moment map (see module doc)."
+    )
+    plane_moment_per_rad: float = Field(
+        _DEFAULT_PLANE_GAIN, gt=0, description="M_delta of the constant map [N m/rad] (default: 30 deg -> 1000 N m)."
+    )
+    plane_moment_per_rad_u2: float = Field(
+        500.0, gt=0, description="M_delta_uu of the speed-squared map [N m s^2/(rad m^2)]."
+    )
+    tau_u_rate: float = Field(math.inf, gt=0, description="Thrust rate limit [N/s] (inf: none).")
+    plane_rate_deg: float = Field(math.inf, gt=0, description="Plane rate limit [deg/s] (inf: none).")
+    tau_r_rate: float = Field(math.inf, gt=0, description="Rudder moment rate limit [N m/s] (inf: none).")
+    tau_u_lag: float = Field(0.0, ge=0, description="Thruster first-order lag time constant [s] (0: none).")
+    plane_lag: float = Field(0.0, ge=0, description="Plane servo first-order lag time constant [s] (0: none).")
+    tau_r_lag: float = Field(0.0, ge=0, description="Rudder first-order lag time constant [s] (0: none).")
+
+    def pack(self) -> np.ndarray:
+        """Float64 vector of length ``N_ACT`` read by the compiled kernel."""
+        a = np.empty(N_ACT)
+        a[A_TAUU_MAX], a[A_TAUR_MAX] = self.tau_u_max, self.tau_r_max
+        a[A_DELTA_MAX] = math.radians(self.plane_max_deg)
+        if self.plane_map == "constant":
+            a[A_PLANE_MAP], a[A_PLANE_K] = PLANE_CONSTANT, self.plane_moment_per_rad
+        else:
+            a[A_PLANE_MAP], a[A_PLANE_K] = PLANE_SPEED_SQUARED, self.plane_moment_per_rad_u2
+        a[A_RATE_U], a[A_RATE_D], a[A_RATE_R] = self.tau_u_rate, math.radians(self.plane_rate_deg), self.tau_r_rate
+        a[A_LAG_U], a[A_LAG_D], a[A_LAG_R] = self.tau_u_lag, self.plane_lag, self.tau_r_lag
+        return a
+
+    def pitch_moment_limit(self, speed: float) -> float:
+        """Largest pitch moment the plane can give at surge speed ``speed`` [m/s], in N m."""
+        a = self.pack()
+        return abs(plane_gain(a, speed)) * a[A_DELTA_MAX]
+
+
+@njit(cache=True, inline="always")
+def plane_gain(a, u):
+    """Pitch moment per radian of plane angle at surge speed ``u`` [N m/rad]."""
+    if a[A_PLANE_MAP] == PLANE_CONSTANT:
+        return a[A_PLANE_K]
+    return a[A_PLANE_K] * u * abs(u)
+
+
+@njit(cache=True, inline="always")
+def _clamp(x, lo, hi):
+    return min(max(x, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def _move(actual, target, lag, rate, ts):
+    """One sample of lag + rate limit from ``actual`` toward ``target``."""
+    step = target - actual
+    if lag > 0.0:
+        step *= 1.0 - math.exp(-ts / lag)
+    lim = rate * ts
+    return actual + _clamp(step, -lim, lim)
+
+
+@njit(cache=True)
+def actuator_step(a, cmd_u, cmd_q, cmd_r, u, act, ts, achievable):
+    """Advance the actuator states one sample and return the applied (tau_u, tau_q, tau_r).
+
+    Parameters
+    ----------
+    a : ndarray (N_ACT,)
+        Packed :class:`ActuatorConfig`.
+    cmd_u, cmd_q, cmd_r : float
+        Commanded thrust [N], pitch moment [N m], yaw moment [N m].
+    u : float
+        Current surge speed [m/s] (for the speed-squared plane map).
+    act : ndarray (3,)
+        Actuator states ``[tau_u, delta, tau_r]`` (N, rad, N m); updated in place.
+    ts : float
+        Sample time [s].
+    achievable : ndarray (3,)
+        Receives the saturated command in command units (for anti-windup).
+    """
+    tu = _clamp(cmd_u, -a[A_TAUU_MAX], a[A_TAUU_MAX])
+    tr = _clamp(cmd_r, -a[A_TAUR_MAX], a[A_TAUR_MAX])
+    g = plane_gain(a, u)
+    dmax = a[A_DELTA_MAX]
+    if abs(g) > 1e-9:
+        d_target = _clamp(cmd_q / g, -dmax, dmax)
+    else:  # no authority at rest with the speed-squared map: hold the plane at its limit toward the command
+        d_target = dmax if cmd_q > 0 else (-dmax if cmd_q < 0 else 0.0)
+    achievable[0], achievable[1], achievable[2] = tu, g * d_target, tr
+    act[0] = _move(act[0], tu, a[A_LAG_U], a[A_RATE_U], ts)
+    act[1] = _move(act[1], d_target, a[A_LAG_D], a[A_RATE_D], ts)
+    act[2] = _move(act[2], tr, a[A_LAG_R], a[A_RATE_R], ts)
+    return act[0], g * act[1], act[2]

@@ -1,0 +1,1 @@
+"""Figures. Every ``plot_*`` returns a matplotlib Figure and never calls ``show()``."""

@@ -1,0 +1,274 @@
+"""The compiled, batch-first closed loop: guidance -> controllers -> actuators -> RK4 of the model.
+
+One function, :func:`run_batch`, runs N scenarios in parallel (numba ``prange`` over the batch); a single run is
+N = 1 through the same code. Every scenario has its own vehicle, controller model, actuators, controller
+parameters, reference (an index into a stack of sampled references), disturbance, guidance settings and initial
+state. Nothing here allocates per step.
+
+Sampling: the controllers run every ``ts`` seconds; their outputs are held (zero-order hold) while the model is
+integrated with ``n_sub`` classical RK4 steps of ``ts / n_sub``. Row k of a recording is the state at
+``t_k = k ts`` and the inputs applied over ``[t_k, t_k + ts)``.
+
+Loops (rows of ``ctl``): 0 speed (u_ref - u -> tau_u), 1 depth outer (z_ref - z -> theta_ref, sign -1 so that a
+deeper reference pitches the nose down), 2 pitch inner (theta_ref - theta -> tau_q via the stern plane),
+3 heading (wrap(psi_ref - psi) -> tau_r). A loop of type ``off`` gives zero (for the depth loop: theta_ref is taken
+from the reference instead).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from auvtrack.control.dffl import dffl_pitch, dffl_surge, dffl_yaw
+from auvtrack.control.laws import (
+    C_HI,
+    C_LO,
+    C_TYPE,
+    CT_DFFL,
+    CT_OFF,
+    N_CS,
+    S_KD,
+    S_KI,
+    S_KP,
+    loop_command,
+    loop_update,
+    reference_rates,
+    wrap_angle,
+)
+from auvtrack.disturbance.waves import wave_acceleration
+from auvtrack.guidance.pursuit import pursuit_heading
+from auvtrack.model.actuators import A_DELTA_MAX, A_TAUR_MAX, A_TAUU_MAX, actuator_step, plane_gain
+from auvtrack.model.dynamics import model_rhs
+
+L_SPEED, L_DEPTH, L_PITCH, L_HEADING = 0, 1, 2, 3
+N_LOOPS = 4
+LOOP_NAMES = ("speed", "depth", "pitch", "heading")
+
+# reference channels (columns of refs)
+R_U, R_Z, R_X, R_Y, R_PSI, R_THETA = range(6)
+N_REF = 6
+REF_NAMES = ("u_ref", "z_ref", "x_ref", "y_ref", "psi_ref_input", "theta_ref_input")
+
+# guidance row
+G_MODE, G_MIN_DIST = 0, 1
+N_GUID = 2
+GUIDE_NONE, GUIDE_PURSUIT = 0, 1
+
+# recorded signals (last axis of rec_sig)
+(SG_TAU_U, SG_TAU_Q, SG_TAU_R, SG_DELTA, SG_U_REF, SG_Z_REF, SG_THETA_REF, SG_PSI_REF, SG_X_REF, SG_Y_REF,
+ SG_E_SPEED, SG_E_DEPTH, SG_E_PITCH, SG_E_HEADING, SG_GAINS) = range(15)  # fmt: skip
+N_SIG = SG_GAINS + 3 * N_LOOPS
+SIGNAL_NAMES = (
+    "tau_u", "tau_q", "tau_r", "delta", "u_ref", "z_ref", "theta_ref", "psi_ref", "x_ref", "y_ref",
+    "e_speed", "e_depth", "e_pitch", "e_heading",
+    *(f"{g}_{loop}" for loop in LOOP_NAMES for g in ("kp", "ki", "kd")),
+)  # fmt: skip
+SIGNAL_UNITS = (
+    "N", "N m", "N m", "rad", "m/s", "m", "rad", "rad", "m", "m", "m/s", "m", "rad", "rad",
+    *("-" for _ in range(3 * N_LOOPS)),
+)  # fmt: skip
+
+# per-scenario accumulators (metrics without trajectories)
+A_SSE, A_IAE, A_EFFORT, A_SAT = 0, 4, 8, 11
+A_STEPS, A_DIVERGED, A_DIV_STEP, A_POS_SSE, A_POS_MAX, A_LAT_SSE = 14, 15, 16, 17, 18, 19
+N_ACC = 20
+
+# a state beyond these is treated as diverged (the run stops and is flagged)
+MAX_SPEED = 50.0  # m/s
+MAX_RATE = 20.0  # rad/s
+MAX_PITCH = math.radians(85.0)  # psi' = r / cos(theta) is singular at 90 deg
+
+
+@njit(cache=True, inline="always")
+def _rhs(t, s, tau_u, tau_q, tau_r, p, d, out):
+    model_rhs(s, tau_u, tau_q, tau_r, p, out)
+    au, av = wave_acceleration(d, t, s[0])
+    out[5] += au
+    out[6] += av
+
+
+@njit(cache=True)
+def rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, k1, k2, k3, k4, tmp):
+    """One classical RK4 step of size h [s] of the model (+ disturbance) with the inputs held; s updated in place."""
+    n = s.shape[0]
+    _rhs(t, s, tau_u, tau_q, tau_r, p, d, k1)
+    for i in range(n):
+        tmp[i] = s[i] + 0.5 * h * k1[i]
+    _rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, k2)
+    for i in range(n):
+        tmp[i] = s[i] + 0.5 * h * k2[i]
+    _rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, k3)
+    for i in range(n):
+        tmp[i] = s[i] + h * k3[i]
+    _rhs(t + h, tmp, tau_u, tau_q, tau_r, p, d, k4)
+    for i in range(n):
+        s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, inline="always")
+def _clamp(x, lo, hi):
+    return min(max(x, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def _diverged(s):
+    for i in range(s.shape[0]):
+        if not math.isfinite(s[i]):
+            return True
+    return abs(s[5]) > MAX_SPEED or abs(s[3]) > MAX_PITCH or abs(s[8]) > MAX_RATE or abs(s[9]) > MAX_RATE
+
+
+@njit(cache=True)
+def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc):
+    """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows."""
+    s = x0.copy()
+    k1 = np.empty(10)
+    k2 = np.empty(10)
+    k3 = np.empty(10)
+    k4 = np.empty(10)
+    tmp = np.empty(10)
+    act = np.zeros(3)
+    achievable = np.zeros(3)
+    cs = np.zeros((N_LOOPS, N_CS))
+    n_rec = rec_s.shape[0]
+    h = ts / n_sub
+    psi_ref = s[4]
+    for i in range(acc.shape[0]):
+        acc[i] = 0.0
+    for k in range(n_steps):
+        t = k * ts
+        r = ref[k]
+        # guidance
+        if g[G_MODE] == GUIDE_PURSUIT:
+            psi_ref = pursuit_heading(s[0], s[1], r[R_X], r[R_Y], psi_ref, g[G_MIN_DIST])
+        else:
+            psi_ref = r[R_PSI]
+        # depth outer loop -> pitch reference
+        e_depth = r[R_Z] - s[2]
+        if ctl[L_DEPTH, C_TYPE] != CT_OFF:
+            theta_ref = loop_command(ctl[L_DEPTH], cs[L_DEPTH], bank, e_depth, s[2], ts)
+        else:
+            theta_ref = r[R_THETA]
+        e_speed = r[R_U] - s[5]
+        e_pitch = theta_ref - s[3]
+        e_head = wrap_angle(psi_ref - s[4])
+        # inner loops -> commands
+        cmd_u = 0.0
+        typ = ctl[L_SPEED, C_TYPE]
+        if typ == CT_DFFL:
+            rd, _ = reference_rates(ctl[L_SPEED], cs[L_SPEED], r[R_U], ts)
+            cmd_u = _clamp(dffl_surge(ctl[L_SPEED], pc, s, r[R_U], rd), ctl[L_SPEED, C_LO], ctl[L_SPEED, C_HI])
+        elif typ != CT_OFF:
+            cmd_u = loop_command(ctl[L_SPEED], cs[L_SPEED], bank, e_speed, s[5], ts)
+        cmd_q = 0.0
+        typ = ctl[L_PITCH, C_TYPE]
+        if typ == CT_DFFL:
+            rd, rdd = reference_rates(ctl[L_PITCH], cs[L_PITCH], theta_ref, ts)
+            cmd_q = _clamp(dffl_pitch(ctl[L_PITCH], pc, s, theta_ref, rd, rdd), ctl[L_PITCH, C_LO], ctl[L_PITCH, C_HI])
+        elif typ != CT_OFF:
+            cmd_q = loop_command(ctl[L_PITCH], cs[L_PITCH], bank, e_pitch, s[3], ts)
+        cmd_r = 0.0
+        typ = ctl[L_HEADING, C_TYPE]
+        if typ == CT_DFFL:
+            rd, rdd = reference_rates(ctl[L_HEADING], cs[L_HEADING], psi_ref, ts)
+            cmd_r = _clamp(
+                dffl_yaw(ctl[L_HEADING], pc, s, psi_ref, rd, rdd), ctl[L_HEADING, C_LO], ctl[L_HEADING, C_HI]
+            )
+        elif typ != CT_OFF:
+            cmd_r = loop_command(ctl[L_HEADING], cs[L_HEADING], bank, e_head, s[4], ts)
+        # actuators, then anti-windup with what they could apply
+        tau_u, tau_q, tau_r = actuator_step(a, cmd_u, cmd_q, cmd_r, s[5], act, ts, achievable)
+        if ctl[L_SPEED, C_TYPE] != CT_OFF and ctl[L_SPEED, C_TYPE] != CT_DFFL:
+            loop_update(ctl[L_SPEED], cs[L_SPEED], achievable[0], ts)
+        if ctl[L_PITCH, C_TYPE] != CT_OFF and ctl[L_PITCH, C_TYPE] != CT_DFFL:
+            loop_update(ctl[L_PITCH], cs[L_PITCH], achievable[1], ts)
+        if ctl[L_HEADING, C_TYPE] != CT_OFF and ctl[L_HEADING, C_TYPE] != CT_DFFL:
+            loop_update(ctl[L_HEADING], cs[L_HEADING], achievable[2], ts)
+        if ctl[L_DEPTH, C_TYPE] != CT_OFF:
+            loop_update(ctl[L_DEPTH], cs[L_DEPTH], theta_ref, ts)
+        # bookkeeping
+        acc[A_SSE + 0] += e_speed * e_speed
+        acc[A_SSE + 1] += e_depth * e_depth
+        acc[A_SSE + 2] += e_pitch * e_pitch
+        acc[A_SSE + 3] += e_head * e_head
+        acc[A_IAE + 0] += abs(e_speed) * ts
+        acc[A_IAE + 1] += abs(e_depth) * ts
+        acc[A_IAE + 2] += abs(e_pitch) * ts
+        acc[A_IAE + 3] += abs(e_head) * ts
+        acc[A_EFFORT + 0] += abs(tau_u) * ts
+        acc[A_EFFORT + 1] += abs(tau_q) * ts
+        acc[A_EFFORT + 2] += abs(tau_r) * ts
+        if abs(cmd_u) > a[A_TAUU_MAX]:
+            acc[A_SAT + 0] += 1.0
+        if abs(achievable[1]) >= abs(plane_gain(a, s[5])) * a[A_DELTA_MAX] * (1.0 - 1e-12) and cmd_q != 0.0:
+            acc[A_SAT + 1] += 1.0
+        if abs(cmd_r) > a[A_TAUR_MAX]:
+            acc[A_SAT + 2] += 1.0
+        dx = r[R_X] - s[0]
+        dy = r[R_Y] - s[1]
+        pos2 = dx * dx + dy * dy
+        acc[A_POS_SSE] += pos2
+        acc[A_POS_MAX] = max(acc[A_POS_MAX], math.sqrt(pos2))
+        acc[A_LAT_SSE] += dy * dy
+        acc[A_STEPS] += 1.0
+        if n_rec > 0 and k % rec_every == 0:
+            row = k // rec_every
+            if row < n_rec:
+                for i in range(10):
+                    rec_s[row, i] = s[i]
+                rec_g[row, SG_TAU_U], rec_g[row, SG_TAU_Q], rec_g[row, SG_TAU_R] = tau_u, tau_q, tau_r
+                rec_g[row, SG_DELTA] = act[1]
+                rec_g[row, SG_U_REF], rec_g[row, SG_Z_REF] = r[R_U], r[R_Z]
+                rec_g[row, SG_THETA_REF], rec_g[row, SG_PSI_REF] = theta_ref, psi_ref
+                rec_g[row, SG_X_REF], rec_g[row, SG_Y_REF] = r[R_X], r[R_Y]
+                rec_g[row, SG_E_SPEED], rec_g[row, SG_E_DEPTH] = e_speed, e_depth
+                rec_g[row, SG_E_PITCH], rec_g[row, SG_E_HEADING] = e_pitch, e_head
+                for lp in range(N_LOOPS):
+                    rec_g[row, SG_GAINS + 3 * lp] = cs[lp, S_KP]
+                    rec_g[row, SG_GAINS + 3 * lp + 1] = cs[lp, S_KI]
+                    rec_g[row, SG_GAINS + 3 * lp + 2] = cs[lp, S_KD]
+        # integrate the model over the sample with the inputs held
+        for _ in range(n_sub):
+            rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, k1, k2, k3, k4, tmp)
+            t += h
+        if _diverged(s):
+            acc[A_DIVERGED] = 1.0
+            acc[A_DIV_STEP] = k + 1
+            first = (k // rec_every) + 1
+            for row in range(first, n_rec):
+                for i in range(10):
+                    rec_s[row, i] = np.nan
+                for i in range(rec_g.shape[1]):
+                    rec_g[row, i] = np.nan
+            break
+    return s
+
+
+@njit(cache=True, parallel=True)
+def run_batch(x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, guid, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc,
+              final):  # fmt: skip
+    """Run N scenarios in parallel.
+
+    Parameters
+    ----------
+    x0 : (N, 10) initial states.
+    vp : (N, N_PARAMS) packed plant parameters.
+    vc : (N, N_PARAMS) packed parameters of the controller's model (DFFL); usually the nominal vehicle.
+    act : (N, N_ACT) packed actuators.
+    ctl : (N, 4, N_CP) packed loop parameters.
+    bank : FuzzyBank shared by all scenarios.
+    refs : (R, n_steps, N_REF) sampled references; ref_idx : (N,) int64 row of refs for each scenario.
+    dist : (N, N_DIST) packed disturbances.  guid : (N, N_GUID) guidance settings.
+    ts : sample time [s]; n_sub : RK4 steps per sample; n_steps : samples to run.
+    rec_every : record stride; rec_s : (N, n_rec, 10), rec_g : (N, n_rec, N_SIG) (n_rec may be 0).
+    acc : (N, N_ACC) accumulators (out).  final : (N, 10) final states (out).
+    """
+    n = x0.shape[0]
+    for i in prange(n):
+        final[i] = simulate_one(
+            x0[i], vp[i], vc[i], act[i], ctl[i], bank, refs[ref_idx[i]], dist[i], guid[i], ts, n_sub, n_steps,
+            rec_every, rec_s[i], rec_g[i], acc[i],
+        )  # fmt: skip
