@@ -26,7 +26,10 @@ class ConfigError(ValueError):
         self.field = field
         self.value = value
         self.reason = reason
-        super().__init__(f"{field}: {reason} (got {value!r})")
+        shown = repr(value)
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        super().__init__(f"{field}: {reason} (got {shown})" if value is not None else f"{field}: {reason}")
 
 
 def from_pydantic(exc: Exception, prefix: str = "") -> ConfigError:
@@ -34,7 +37,7 @@ def from_pydantic(exc: Exception, prefix: str = "") -> ConfigError:
     errors = exc.errors()  # type: ignore[attr-defined]
     first = errors[0]
     loc = ".".join(str(p) for p in first.get("loc", ()))
-    field = f"{prefix}.{loc}" if prefix and loc else (prefix or loc or "<input>")
+    field = f"{prefix}.{loc}" if prefix and loc else (prefix or loc or "scenario")
     msg = first.get("msg", "invalid value")
     msg = msg.removeprefix("Value error, ")
     if first.get("type") == "extra_forbidden":
@@ -42,5 +45,6 @@ def from_pydantic(exc: Exception, prefix: str = "") -> ConfigError:
     if first.get("type") == "missing":
         msg = "required value is missing"
     extra = f" ({len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
-    err = ConfigError(field, first.get("input"), msg + extra)
+    value = None if not loc else first.get("input")
+    err = ConfigError(field, value, msg + extra)
     return err

@@ -49,10 +49,7 @@ N_CS = 16
 @njit(cache=True, inline="always")
 def wrap_angle(a):
     """Wrap an angle to (-pi, pi] [rad]."""
-    w = math.fmod(a + math.pi, 2.0 * math.pi)
-    if w <= 0.0:
-        w += 2.0 * math.pi
-    return w - math.pi
+    return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
 
 
 @njit(cache=True, inline="always")

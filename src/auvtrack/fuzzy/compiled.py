@@ -117,14 +117,20 @@ def _clamp(x, lo, hi):
 
 
 @njit(cache=True)
-def eval_exact(bank, s, e, ec):
-    """Exact Mamdani output of system ``s`` of the bank at inputs (e, ec) (clamped into the universes)."""
+def _eval_exact_core(bank, s, e, ec, work):
+    """Exact output of system ``s`` at (e, ec), using ``work`` (float64, >= 3 * MAX_TERMS) as scratch.
+
+    Centroid path in one pass over the grid: the aggregated value at a grid point is the max over the *fired*
+    output terms of ``min(strength, mu)``; only the union of the fired terms' supports is visited, and no
+    aggregated array is stored.
+    """
     in_mf, n_terms, rules = bank.in_mf, bank.n_terms, bank.rules
     e = _clamp(e, bank.in_range[s, 0, 0], bank.in_range[s, 0, 1])
     ec = _clamp(ec, bank.in_range[s, 1, 0], bank.in_range[s, 1, 1])
     ne, nc = n_terms[s, 0], n_terms[s, 1]
-    mu_e = np.empty(MAX_TERMS)
-    mu_c = np.empty(MAX_TERMS)
+    mu_e = work[0:MAX_TERMS]
+    mu_c = work[MAX_TERMS : 2 * MAX_TERMS]
+    strength = work[2 * MAX_TERMS : 3 * MAX_TERMS]
     for i in range(ne):
         mu_e[i] = mf_value(in_mf[s, 0, i], e)
     for j in range(nc):
@@ -133,15 +139,18 @@ def eval_exact(bank, s, e, ec):
         num = 0.0
         den = 0.0
         for i in range(ne):
+            if mu_e[i] == 0.0:
+                continue
             for j in range(nc):
                 k = rules[s, i, j]
-                if k >= 0:
+                if k >= 0 and mu_c[j] > 0.0:
                     w = min(mu_e[i], mu_c[j])
                     num += w * bank.out_centre[s, k]
                     den += w
         return num / den if den > 0.0 else 0.5 * (bank.out_grid[s, 0] + bank.out_grid[s, -1])
     # strength of each output term: max over the rules that conclude it (max aggregation of min implication)
-    strength = np.zeros(MAX_TERMS)
+    for k in range(MAX_TERMS):
+        strength[k] = 0.0
     for i in range(ne):
         if mu_e[i] == 0.0:
             continue
@@ -153,23 +162,39 @@ def eval_exact(bank, s, e, ec):
                     strength[k] = w
     grid = bank.out_grid[s]
     g = grid.shape[0]
-    agg = np.zeros(g)
+    # the fired terms (indices kept in the float scratch to avoid a second allocation) and their support union
+    nf = 0
+    j0 = g
+    j1 = 0
     for k in range(MAX_TERMS):
-        w = strength[k]
-        if w <= 0.0:
-            continue
-        mu = bank.out_mu[s, k]
-        for jj in range(bank.out_support[s, k, 0], bank.out_support[s, k, 1]):
-            v = min(w, mu[jj])
-            if v > agg[jj]:
-                agg[jj] = v
-    # trapezoidal rule on a uniform grid: the spacing cancels between numerator and denominator
-    num = 0.5 * (grid[0] * agg[0] + grid[g - 1] * agg[g - 1])
-    den = 0.5 * (agg[0] + agg[g - 1])
-    for jj in range(1, g - 1):
-        num += grid[jj] * agg[jj]
-        den += agg[jj]
+        if strength[k] > 0.0:
+            mu_e[nf] = k
+            nf += 1
+            j0 = min(j0, bank.out_support[s, k, 0])
+            j1 = max(j1, bank.out_support[s, k, 1])
+    num = 0.0
+    den = 0.0
+    out_mu = bank.out_mu
+    for jj in range(j0, j1):
+        a = 0.0
+        for t in range(nf):
+            k = int(mu_e[t])
+            v = min(strength[k], out_mu[s, k, jj])
+            if v > a:
+                a = v
+        # trapezoidal rule on a uniform grid: the spacing cancels between numerator and denominator
+        if jj == 0 or jj == g - 1:
+            a *= 0.5
+        num += grid[jj] * a
+        den += a
     return num / den if den > 0.0 else 0.5 * (grid[0] + grid[g - 1])
+
+
+@njit(cache=True)
+def eval_exact(bank, s, e, ec):
+    """Exact Mamdani output of system ``s`` of the bank at inputs (e, ec) (clamped into the universes)."""
+    work = np.empty(3 * MAX_TERMS)
+    return _eval_exact_core(bank, s, e, ec, work)
 
 
 @njit(cache=True)
@@ -202,8 +227,9 @@ def fuzzy_eval(bank, s, e, ec, use_table):
 @njit(cache=True)
 def eval_exact_many(bank, s, e, ec, out):
     """Exact outputs of system ``s`` for arrays of inputs (1-D, same length), written into ``out``."""
+    work = np.empty(3 * MAX_TERMS)
     for n in range(e.shape[0]):
-        out[n] = eval_exact(bank, s, e[n], ec[n])
+        out[n] = _eval_exact_core(bank, s, e[n], ec[n], work)
 
 
 @njit(cache=True)

@@ -1,0 +1,24 @@
+"""Scenarios as data: the paper's six experiments and the schema any scenario file follows."""
+
+from auvtrack.scenarios.loader import (
+    PAPER_EXPERIMENTS,
+    apply_overrides,
+    load_scenario,
+    scenario_from_dict,
+    scenario_runs,
+    shipped_scenarios,
+)
+from auvtrack.scenarios.references import Path, Profile
+from auvtrack.scenarios.schema import Scenario
+
+__all__ = [
+    "PAPER_EXPERIMENTS",
+    "Path",
+    "Profile",
+    "Scenario",
+    "apply_overrides",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_runs",
+    "shipped_scenarios",
+]

@@ -1,0 +1,143 @@
+"""Read scenario files (TOML), apply overrides, validate, and turn a scenario into runs.
+
+A scenario is named ``paper/speed`` (a file shipped in the package) or given as a path. A file may name a
+controller library with ``controllers_from = "paper/controllers"`` (the default for the shipped files); its
+``[controllers]`` table is merged under the file's own ``[controllers]`` (the file wins, loop by loop).
+
+Overrides are dotted assignments applied to the raw data before validation, e.g.
+``{"simulation.duration": 50}`` or, from the CLI, ``--set simulation.duration=50``.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from collections.abc import Iterable, Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from auvtrack.errors import ConfigError, from_pydantic
+from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.runner import RunSpec, sample_references
+
+PAPER_EXPERIMENTS = ("speed", "depth", "horizontal", "comprehensive", "added_mass", "waves")
+
+
+def _package_file(name: str) -> Path | None:
+    parts = name.removesuffix(".toml").split("/")
+    res = resources.files("auvtrack.scenarios").joinpath(*parts[:-1], parts[-1] + ".toml")
+    return Path(str(res)) if res.is_file() else None
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenario files shipped with the package (``paper/...``)."""
+    root = Path(str(resources.files("auvtrack.scenarios")))
+    return sorted(
+        str(p.relative_to(root).with_suffix("")) for p in root.rglob("*.toml") if p.stem != "controllers"
+    )
+
+
+def _read_toml(source: str | Path) -> tuple[dict[str, Any], str]:
+    path = Path(source)
+    if not path.is_file():
+        packaged = _package_file(str(source))
+        if packaged is None:
+            raise ConfigError(
+                "scenario", str(source), f"no such file or shipped scenario (shipped: {', '.join(shipped_scenarios())})"
+            )
+        path = packaged
+    try:
+        return tomllib.loads(path.read_text()), str(path)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("scenario", str(path), f"not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError("scenario", str(path), "not a text file") from None
+
+
+def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, value in top.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"a.b=1.5"`` -> ("a.b", 1.5); the value is read as TOML (numbers, booleans, strings, arrays)."""
+    if "=" not in text:
+        raise ConfigError("--set", text, "must look like key.path=value")
+    key, raw = (s.strip() for s in text.split("=", 1))
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterable[str] | None) -> dict[str, Any]:
+    """A copy of ``data`` with dotted-path overrides applied."""
+    if not overrides:
+        return data
+    items = overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides)
+    out = copy.deepcopy(data)
+    for key, value in items:
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise ConfigError(key, value, f"{part!r} is not a table")
+            node = nxt
+        node[parts[-1]] = value
+    return out
+
+
+def scenario_from_dict(data: Mapping[str, Any], origin: str = "scenario") -> Scenario:
+    """Validate raw scenario data (after merging its controller library)."""
+    data = dict(data)
+    lib = data.pop("controllers_from", None)
+    if lib is not None:
+        if not isinstance(lib, str):
+            raise ConfigError("controllers_from", lib, "must be a string")
+        lib_data, _ = _read_toml(lib)
+        data["controllers"] = _merge(lib_data.get("controllers", {}), data.get("controllers", {}))
+    try:
+        return Scenario(**data)
+    except ValidationError as exc:
+        raise from_pydantic(exc, "") from None
+    except ValueError as exc:
+        raise ConfigError(origin, "", str(exc)) from None
+
+
+def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Scenario:
+    """Read, override and validate a scenario file (path or shipped name such as ``"paper/speed"``)."""
+    data, origin = _read_toml(source)
+    return scenario_from_dict(apply_overrides(data, overrides), origin)
+
+
+def scenario_runs(scenario: Scenario, controllers: Iterable[str] | None = None) -> list[RunSpec]:
+    """One :class:`RunSpec` per compared controller (all sharing the same references)."""
+    names = list(controllers) if controllers is not None else list(scenario.compare)
+    reference = sample_references(scenario.reference, scenario.simulation)
+    plant, nominal = scenario.vehicle.build(), scenario.vehicle.nominal()
+    x0 = scenario.initial.vector()
+    return [
+        RunSpec(
+            label=name,
+            plant=plant,
+            model=nominal,
+            actuators=scenario.actuators,
+            autopilot=scenario.autopilot(name),
+            x0=x0,
+            reference=reference,
+            waves=scenario.disturbance.waves,
+            guidance=scenario.guidance,
+            config={"scenario": scenario.name, "controller": name, "vehicle": plant.model_dump()},
+        )
+        for name in names
+    ]

@@ -1,0 +1,214 @@
+"""The scenario file: one experiment as validated, frozen data.
+
+A scenario names the vehicle, actuators, initial state, references, guidance, disturbance, simulation settings,
+and the controllers it compares. Controllers come from a library of *families* (``PID``, ``FLC``, ``FAPID``,
+``DFFL``; the paper's are in ``scenarios/paper/controllers.toml``), each giving a :class:`LoopSpec` per loop. The
+autopilot of family F in a scenario uses, for each active loop, F's spec if the loop is one of
+``compared_loops`` and F defines it, and the baseline ``PID`` spec otherwise; inactive loops are off. So only the
+compared loops differ between the controllers of one experiment.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
+from auvtrack.errors import ConfigError
+from auvtrack.disturbance.waves import D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_WAVE_ON, D_X_MAX, D_X_MIN, N_DIST
+from auvtrack.model.actuators import ActuatorConfig
+from auvtrack.model.dynamics import STATE_NAMES
+from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
+from auvtrack.scenarios.references import Path, Profile
+
+LoopName = Literal["speed", "depth", "pitch", "heading"]
+METRICS = ("speed", "depth", "heading", "cross_track", "position", "tracking_3d")
+
+
+class Simulation(BaseModel):
+    """Time settings. Defaults: 20 Hz control, 2 RK4 substeps (h = 25 ms).
+
+    The fastest closed-loop mode of the paper's loops is about 2 rad/s (DFFL omega_n), so h * |lambda| <= 0.05 and
+    RK4's local error is negligible (see tests/test_integrator.py); 20 Hz is a common AUV autopilot rate.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    duration: float = Field(100.0, gt=0, description="Simulated time [s].")
+    sample_time: float = Field(0.05, gt=0, le=1.0, description="Controller sample time Ts [s].")
+    substeps: int = Field(2, ge=1, le=100, description="RK4 steps per controller sample.")
+    record_every: int = Field(1, ge=1, description="Record one sample in this many.")
+
+    @property
+    def n_steps(self) -> int:
+        """Number of controller samples."""
+        return round(self.duration / self.sample_time)
+
+
+class VehicleSpec(BaseModel):
+    """The plant: a preset with optional coefficient overrides and the added-mass scale of Section 5.5."""
+
+    model_config = ConfigDict(frozen=True, extra="allow", allow_inf_nan=False)
+
+    preset: Literal["paper"] = "paper"
+    added_mass_scale: float = Field(1.0, gt=0, description="Scale of the added-mass derivatives (Section 5.5).")
+
+    def nominal(self) -> VehicleParams:
+        """The vehicle the controllers were tuned for (preset + overrides, no added-mass scaling)."""
+        base = paper_auv()
+        extra = dict(self.model_extra or {})
+        return make_vehicle({**base.model_dump(), **extra}) if extra else base
+
+    def build(self) -> VehicleParams:
+        """The simulated plant."""
+        v = self.nominal()
+        return v if self.added_mass_scale == 1.0 else v.with_added_mass_scale(self.added_mass_scale)
+
+
+class Initial(BaseModel):
+    """Initial state (angles in degrees at this boundary)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    theta_deg: float = 0.0
+    psi_deg: float = 0.0
+    u: float = 0.0
+    v: float = 0.0
+    w: float = 0.0
+    q: float = 0.0
+    r: float = 0.0
+
+    def vector(self) -> np.ndarray:
+        """The state vector in kernel order and SI units."""
+        d = self.model_dump()
+        d["theta"], d["psi"] = math.radians(d.pop("theta_deg")), math.radians(d.pop("psi_deg"))
+        return np.array([d[k] for k in STATE_NAMES], dtype=float)
+
+
+class References(BaseModel):
+    """Set-point profiles and the horizontal path."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    speed: Profile = Profile(kind="constant", value=0.0)
+    depth: Profile = Profile(kind="constant", value=0.0)
+    heading_deg: Profile = Profile(kind="constant", value=0.0)
+    pitch_deg: Profile = Profile(kind="constant", value=0.0)
+    path: Path | None = None
+
+
+class Guidance(BaseModel):
+    """Heading reference: pursuit of the path's reference point, or the heading profile."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    mode: Literal["none", "pursuit"] = "none"
+    min_distance: float = Field(0.5, gt=0, description="Hold the heading reference nearer than this [m].")
+
+
+class Waves(BaseModel):
+    """Sinusoidal surge/sway accelerations inside an x window (paper Section 5.6)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    enabled: bool = False
+    amplitude_u: float = Field(0.3, ge=0, description="Surge acceleration amplitude A_u [m/s^2].")
+    amplitude_v: float = Field(0.5, ge=0, description="Sway acceleration amplitude A_v [m/s^2].")
+    frequency: float = Field(0.1, gt=0, description="Wave frequency f [Hz].")
+    phase_u_deg: float = 0.0
+    phase_v_deg: float = Field(90.0, description="Sway phase [deg]; the paper only says 'a phase difference'.")
+    x_min: float = Field(60.0, description="Window start [m].")
+    x_max: float = Field(120.0, description="Window end [m].")
+
+    def pack(self) -> np.ndarray:
+        """Packed vector (N_DIST) for the kernel."""
+        d = np.zeros(N_DIST)
+        d[D_WAVE_ON] = 1.0 if self.enabled else 0.0
+        d[D_AU], d[D_AV], d[D_FREQ] = self.amplitude_u, self.amplitude_v, self.frequency
+        d[D_PHASE_U], d[D_PHASE_V] = math.radians(self.phase_u_deg), math.radians(self.phase_v_deg)
+        d[D_X_MIN], d[D_X_MAX] = self.x_min, self.x_max
+        return d
+
+
+class Disturbance(BaseModel):
+    """All disturbances of a scenario."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    waves: Waves = Waves()
+
+
+class ControllerFamily(BaseModel):
+    """Loop specs of one controller family (missing loops fall back to the PID baseline)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    speed: LoopSpec | None = None
+    depth: LoopSpec | None = None
+    pitch: LoopSpec | None = None
+    heading: LoopSpec | None = None
+    theta_ref_limit_deg: float = Field(30.0, gt=0, le=80)
+
+
+class Scenario(BaseModel):
+    """One experiment (see module doc)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    name: str
+    description: str = ""
+    paper_section: str = ""
+    compare: list[str] = Field(default_factory=lambda: ["PID"], min_length=1)
+    loops: list[LoopName] = Field(default_factory=lambda: ["speed"], min_length=1)
+    compared_loops: list[LoopName] = Field(default_factory=list)
+    metric: Literal["speed", "depth", "heading", "cross_track", "position", "tracking_3d"] = "speed"
+    paper_nrmse: dict[str, float] = Field(default_factory=dict, description="The paper's normalized RMSEs.")
+    paper_tau: dict[str, float] = Field(default_factory=dict, description="The paper's time constants [s].")
+    paper_tau_kind: Literal["effective", "tau63"] = "effective"
+    simulation: Simulation = Simulation()
+    vehicle: VehicleSpec = VehicleSpec()
+    actuators: ActuatorConfig = ActuatorConfig()
+    initial: Initial = Initial()
+    reference: References = References()
+    guidance: Guidance = Guidance()
+    disturbance: Disturbance = Disturbance()
+    controllers: dict[str, ControllerFamily] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _check(self) -> Scenario:
+        unknown = [c for c in self.compare if c not in self.controllers]
+        if unknown:
+            raise ValueError(f"compare names unknown controller(s) {unknown}; known: {sorted(self.controllers)}")
+        if "PID" not in self.controllers:
+            raise ValueError("the controller library must define the baseline 'PID'")
+        for loop in self.compared_loops:
+            if loop not in self.loops:
+                raise ValueError(f"compared loop {loop!r} is not active (loops = {self.loops})")
+        if self.guidance.mode == "pursuit" and self.reference.path is None:
+            raise ValueError("pursuit guidance needs reference.path")
+        if self.metric in ("cross_track", "position", "tracking_3d") and self.reference.path is None:
+            raise ValueError(f"metric {self.metric!r} needs reference.path")
+        return self
+
+    def autopilot(self, family: str) -> Autopilot:
+        """The autopilot of controller family ``family`` in this scenario (see module doc)."""
+        if family not in self.controllers:
+            raise ConfigError("controller", family, f"unknown controller; known: {sorted(self.controllers)}")
+        fam, base = self.controllers[family], self.controllers["PID"]
+        loops: dict[str, LoopSpec] = {}
+        for loop in LOOPS:
+            if loop not in self.loops:
+                loops[loop] = LoopSpec(type="off")
+                continue
+            spec = getattr(fam, loop) if loop in self.compared_loops else None
+            spec = spec or getattr(base, loop)
+            if spec is None:
+                raise ConfigError(f"controllers.PID.{loop}", None, "the baseline must define every active loop")
+            loops[loop] = spec
+        return Autopilot(**loops, theta_ref_limit_deg=fam.theta_ref_limit_deg)

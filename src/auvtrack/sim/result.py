@@ -1,0 +1,143 @@
+"""Labelled simulation results: named arrays with units, plus the config and version that made them."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvtrack._version import __version__
+from auvtrack.io import atomic_write
+from auvtrack.model.dynamics import STATE_NAMES, STATE_UNITS
+from auvtrack.sim.kernel import (
+    A_DIVERGED,
+    A_EFFORT,
+    A_IAE,
+    A_LAT_SSE,
+    A_POS_MAX,
+    A_POS_SSE,
+    A_SAT,
+    A_SSE,
+    A_STEPS,
+    LOOP_NAMES,
+    SIGNAL_NAMES,
+    SIGNAL_UNITS,
+)
+
+
+def summarize_accumulators(acc: np.ndarray, ts: float) -> dict[str, float]:
+    """Metrics from the kernel's accumulators of one run (RMS errors, IAE, effort, saturation fractions)."""
+    n = max(acc[A_STEPS], 1.0)
+    out: dict[str, float] = {}
+    for i, loop in enumerate(LOOP_NAMES):
+        out[f"rms_e_{loop}"] = float(np.sqrt(acc[A_SSE + i] / n))
+        out[f"iae_{loop}"] = float(acc[A_IAE + i])
+    for i, name in enumerate(("tau_u", "tau_q", "tau_r")):
+        out[f"effort_{name}"] = float(acc[A_EFFORT + i])
+        out[f"saturated_{name}"] = float(acc[A_SAT + i] / n)
+    out["rms_position_error"] = float(np.sqrt(acc[A_POS_SSE] / n))
+    out["max_position_error"] = float(acc[A_POS_MAX])
+    out["rms_lateral_error"] = float(np.sqrt(acc[A_LAT_SSE] / n))
+    out["diverged"] = bool(acc[A_DIVERGED])
+    out["simulated_time"] = float(acc[A_STEPS] * ts)
+    return out
+
+
+@dataclass(frozen=True)
+class Result:
+    """One closed-loop run.
+
+    Attributes
+    ----------
+    label : str
+        Name of the run (usually the controller).
+    time : ndarray (n,)
+        Sample times [s]; row k holds the state at ``time[k]`` and the inputs applied over the next sample.
+    states : ndarray (n, 10)
+        ``STATE_NAMES`` in ``STATE_UNITS``.
+    signals : ndarray (n, N_SIG)
+        Inputs, references, errors and scheduled gains: ``SIGNAL_NAMES`` in ``SIGNAL_UNITS``.
+    summary : dict
+        Metrics from the kernel's accumulators over the whole run (see :func:`summarize_accumulators`).
+    config : dict
+        The configuration that made the run (JSON-able).
+    version : str
+        auvtrack version.
+    """
+
+    label: str
+    time: np.ndarray
+    states: np.ndarray
+    signals: np.ndarray
+    summary: dict[str, Any]
+    config: dict[str, Any] = field(default_factory=dict)
+    version: str = __version__
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """All column names: states then signals."""
+        return (*STATE_NAMES, *SIGNAL_NAMES)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every column."""
+        return dict(zip(self.names, (*STATE_UNITS, *SIGNAL_UNITS), strict=True))
+
+    @property
+    def diverged(self) -> bool:
+        """True if the run left the physical bounds (the rest of the record is NaN)."""
+        return bool(self.summary.get("diverged", False))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A column by name, e.g. ``result["psi"]`` or ``result["tau_u"]``; ``"t"`` is the time."""
+        if name in ("t", "time"):
+            return self.time
+        if name in STATE_NAMES:
+            return self.states[:, STATE_NAMES.index(name)]
+        if name in SIGNAL_NAMES:
+            return self.signals[:, SIGNAL_NAMES.index(name)]
+        raise KeyError(f"unknown column {name!r}; columns: {', '.join(self.names)}")
+
+    def to_pandas(self):
+        """A DataFrame indexed by time [s], one column per name; units in ``df.attrs["units"]``."""
+        import pandas as pd
+
+        df = pd.DataFrame(np.hstack([self.states, self.signals]), columns=list(self.names))
+        df.insert(0, "t", self.time)
+        df.attrs["units"] = {"t": "s", **self.units}
+        df.attrs["label"] = self.label
+        df.attrs["version"] = self.version
+        return df
+
+    def _metadata(self) -> dict[str, str]:
+        return {
+            "label": self.label,
+            "version": self.version,
+            "units": json.dumps({"t": "s", **self.units}),
+            "config": json.dumps(self.config, default=str),
+        }
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the time series as CSV (a ``# `` header line carries label, version and units)."""
+        df = self.to_pandas()
+        meta = self._metadata()
+
+        def write(p: Path) -> None:
+            with p.open("w") as fh:
+                fh.write(f"# auvtrack {meta['version']} run {meta['label']}; units {meta['units']}\n")
+                df.to_csv(fh, index=False)
+
+        return atomic_write(path, write)
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write the time series as Parquet with label, version, units and config in the schema metadata."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.Table.from_pandas(self.to_pandas(), preserve_index=False)
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **{
+            f"auvtrack.{k}": v for k, v in self._metadata().items()}})  # fmt: skip
+        return atomic_write(path, lambda p: pq.write_table(table, p))

@@ -1,0 +1,150 @@
+"""Build the kernel's arrays from validated configs, run the batch, and label what comes back.
+
+:class:`RunSpec` is one fully specified closed-loop run. :func:`run_batch_specs` packs any number of them (each
+with its own vehicle, gains, references and initial state) into one call of the compiled kernel.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from auvtrack.control.spec import Autopilot
+from auvtrack.fuzzy.compiled import empty_bank
+from auvtrack.model.actuators import ActuatorConfig
+from auvtrack.model.params import VehicleParams
+from auvtrack.scenarios.schema import Guidance, References, Simulation, Waves
+from auvtrack.sim.kernel import (
+    G_MIN_DIST,
+    G_MODE,
+    GUIDE_NONE,
+    GUIDE_PURSUIT,
+    N_ACC,
+    N_GUID,
+    N_REF,
+    N_SIG,
+    R_PSI,
+    R_THETA,
+    R_U,
+    R_X,
+    R_Y,
+    R_Z,
+    run_batch,
+)
+from auvtrack.sim.result import Result, summarize_accumulators
+
+
+def sample_references(refs: References, sim: Simulation) -> np.ndarray:
+    """The (n_steps, N_REF) reference array at the sample times (SI units, radians)."""
+    t = np.arange(sim.n_steps) * sim.sample_time
+    out = np.zeros((sim.n_steps, N_REF))
+    ts = sim.sample_time
+    out[:, R_U] = refs.speed.sample(t, ts)
+    out[:, R_Z] = refs.depth.sample(t, ts)
+    out[:, R_PSI] = np.radians(refs.heading_deg.sample(t, ts))
+    out[:, R_THETA] = np.radians(refs.pitch_deg.sample(t, ts))
+    if refs.path is not None:
+        out[:, R_X], out[:, R_Y] = refs.path.point(t)
+    return out
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One closed-loop run, fully specified.
+
+    ``model`` is the controller's own model of the vehicle (used by DFFL): the nominal vehicle, even when the
+    plant ``plant`` has drifted.
+    """
+
+    label: str
+    plant: VehicleParams
+    model: VehicleParams
+    actuators: ActuatorConfig
+    autopilot: Autopilot
+    x0: np.ndarray
+    reference: np.ndarray
+    waves: Waves = Waves()
+    guidance: Guidance = Guidance()
+    config: dict[str, Any] = field(default_factory=dict)
+
+
+def _uses_fuzzy(autopilot: Autopilot) -> bool:
+    return any(spec.type in ("FAPID", "FLC") for spec in autopilot.loops().values())
+
+
+def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
+    """The kernel arrays for a list of runs (references deduplicated by identity)."""
+    if not specs:
+        raise ValueError("no runs to simulate")
+    n = len(specs)
+    if any(_uses_fuzzy(s.autopilot) for s in specs):
+        from auvtrack.control.bank import default_bank
+
+        bank, edges = default_bank()
+    else:
+        bank, edges = empty_bank(), {}
+    ref_ids: dict[int, int] = {}
+    stack: list[np.ndarray] = []
+    ref_idx = np.empty(n, dtype=np.int64)
+    for i, s in enumerate(specs):
+        key = id(s.reference)
+        if key not in ref_ids:
+            ref_ids[key] = len(stack)
+            stack.append(np.asarray(s.reference, dtype=float))
+        ref_idx[i] = ref_ids[key]
+    guid = np.zeros((n, N_GUID))
+    for i, s in enumerate(specs):
+        guid[i, G_MODE] = GUIDE_PURSUIT if s.guidance.mode == "pursuit" else GUIDE_NONE
+        guid[i, G_MIN_DIST] = s.guidance.min_distance
+    return dict(
+        x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
+        vp=np.stack([s.plant.pack() for s in specs]),
+        vc=np.stack([s.model.pack() for s in specs]),
+        act=np.stack([s.actuators.pack() for s in specs]),
+        ctl=np.stack([s.autopilot.pack(s.actuators, edges) for s in specs]),
+        bank=bank,
+        refs=np.stack(stack),
+        ref_idx=ref_idx,
+        dist=np.stack([s.waves.pack() for s in specs]),
+        guid=guid,
+    )
+
+
+def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
+    """Call the kernel on packed arrays. Returns (time, rec_states, rec_signals, acc, final)."""
+    n = arrays["x0"].shape[0]
+    n_steps = sim.n_steps
+    if arrays["refs"].shape[1] < n_steps:
+        raise ValueError(f"references have {arrays['refs'].shape[1]} samples, need {n_steps}")
+    n_rec = math.ceil(n_steps / sim.record_every) if record else 0
+    rec_s = np.zeros((n, n_rec, 10))
+    rec_g = np.zeros((n, n_rec, N_SIG))
+    acc = np.zeros((n, N_ACC))
+    final = np.zeros((n, 10))
+    run_batch(
+        arrays["x0"], arrays["vp"], arrays["vc"], arrays["act"], arrays["ctl"], arrays["bank"], arrays["refs"],
+        arrays["ref_idx"], arrays["dist"], arrays["guid"], float(sim.sample_time), int(sim.substeps), int(n_steps),
+        int(sim.record_every), rec_s, rec_g, acc, final,
+    )  # fmt: skip
+    time = np.arange(n_rec) * sim.record_every * sim.sample_time
+    return time, rec_s, rec_g, acc, final
+
+
+def run_batch_specs(specs: Sequence[RunSpec], sim: Simulation, record: bool = True) -> list[Result]:
+    """Simulate every run in one kernel call and return one labelled :class:`Result` each."""
+    time, rec_s, rec_g, acc, _ = run_packed(pack_runs(specs), sim, record)
+    return [
+        Result(
+            label=s.label,
+            time=time,
+            states=rec_s[i],
+            signals=rec_g[i],
+            summary=summarize_accumulators(acc[i], sim.sample_time),
+            config={**s.config, "simulation": sim.model_dump(), "autopilot": s.autopilot.model_dump()},
+        )
+        for i, s in enumerate(specs)
+    ]

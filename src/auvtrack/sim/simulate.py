@@ -1,0 +1,52 @@
+"""``auvtrack.simulate``: run a scenario (one controller or several) and get labelled results."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from auvtrack.scenarios.loader import load_scenario, scenario_runs
+from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.result import Result
+from auvtrack.sim.runner import run_batch_specs
+
+
+def _as_scenario(scenario: Scenario | str | Path, overrides) -> Scenario:
+    if isinstance(scenario, Scenario):
+        if overrides:
+            from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict
+
+            return scenario_from_dict(apply_overrides(scenario.model_dump(), overrides))
+        return scenario
+    return load_scenario(scenario, overrides)
+
+
+def simulate(
+    scenario: Scenario | str | Path,
+    controller: str = "PID",
+    *,
+    overrides: Mapping[str, Any] | Iterable[str] | None = None,
+) -> Result:
+    """Run one controller of a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario, shipped name (e.g. ``"paper/speed"``) or path to a TOML file
+    controller : str
+        A controller family of the scenario (``"PID"``, ``"FLC"``, ``"FAPID"``, ``"DFFL"``...).
+    overrides : mapping or list of ``"key.path=value"``, optional
+        Changes applied before validation, e.g. ``{"simulation.duration": 50}``.
+    """
+    return simulate_all(scenario, [controller], overrides=overrides)[0]
+
+
+def simulate_all(
+    scenario: Scenario | str | Path,
+    controllers: Iterable[str] | None = None,
+    *,
+    overrides: Mapping[str, Any] | Iterable[str] | None = None,
+) -> list[Result]:
+    """Run several controllers of a scenario in one batch (default: the scenario's ``compare`` list)."""
+    sc = _as_scenario(scenario, overrides)
+    return run_batch_specs(scenario_runs(sc, controllers), sc.simulation)
