@@ -123,9 +123,8 @@ def _time(t: Any, name: str = "t") -> np.ndarray:
     d = np.diff(a)
     if (d <= 0).any():
         i = int(np.argmax(d <= 0))
-        raise ConfigError(
-            name, f"{name}[{i + 1}]={a[i + 1]!r} after {name}[{i}]={a[i]!r}", "must be strictly increasing"
-        )
+        shown = f"{name}[{i + 1}]={float(a[i + 1])!r} after {name}[{i}]={float(a[i])!r}"
+        raise ConfigError(name, shown, "must be strictly increasing")
     return a
 
 

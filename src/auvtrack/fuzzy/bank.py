@@ -29,8 +29,10 @@ if TYPE_CHECKING:
 
 __all__ = ["DEFAULT_TABLE_SIZE", "compile_bank", "table_error"]
 
-#: Default lookup-table size per input (nodes). Measured error for the Table-1 systems: see ``table_error``.
-DEFAULT_TABLE_SIZE = 101
+#: Default lookup-table size per input (nodes). 121 = 6 * 20 + 1 puts a node on every term centre of the default
+#: seven-term universes (the kinks of the triangles); measured max error (fraction of the output range) of the
+#: Table-1 systems: dKp 0.49 %, dKi 0.49 %, dKd 2.8 % (101 nodes: 0.96 %, 1.1 %, 3.3 %).
+DEFAULT_TABLE_SIZE = 121
 
 _DEFUZZ_CODES = {"centroid": DEFUZZ_CENTROID, "height": DEFUZZ_HEIGHT}
 

@@ -3,7 +3,8 @@
 Each class evaluates with numpy (``mf(x)`` for a scalar or an array of any shape, same shape back) and packs
 itself for the compiled inference as ``[code, p1, p2, p3, p4]`` (see :mod:`auvtrack.fuzzy.compiled` for the
 codes). The numpy formulas below are the same piecewise expressions as ``compiled.mf_value``; a test checks
-that the two agree to the last bit on the breakpoints and on random points.
+that the two agree bit for bit on the breakpoints and on random points (the Gaussian to one ulp: numpy's
+vectorised ``exp`` and libm's may round differently).
 
 =================  =====================  ==============================================================
 class              parameters             value

@@ -1,0 +1,210 @@
+"""The ``auvtrack`` command.
+
+Heavy imports (numba, matplotlib, the kernel) happen inside the commands, so ``auvtrack --help`` is fast.
+A user's mistake (:class:`auvtrack.errors.ConfigError`) prints one line on stderr and exits with code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from auvtrack.errors import ConfigError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Trajectory-tracking control of underactuated AUVs (Fan et al. 2025 and beyond).",
+    pretty_exceptions_enable=False,
+)
+
+
+def _fail(message: str, code: int = 2) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _console():
+    from rich.console import Console
+
+    import shutil
+
+    width = shutil.get_terminal_size((120, 40)).columns
+    return Console(stderr=False, width=max(width, 110))
+
+
+def _save_figure(fig, path: Path) -> Path:
+    from auvtrack.io import atomic_write
+
+    return atomic_write(path, lambda p: fig.savefig(p, format=path.suffix.lstrip("."), dpi=110))
+
+
+def _write_runs(outcome, runs_dir: Path, fmt: str) -> list[Path]:
+    written = []
+    for name, result in outcome.results.items():
+        target = runs_dir / f"{outcome.scenario.name}_{name}.{fmt}"
+        written.append(result.to_parquet(target) if fmt == "parquet" else result.to_csv(target))
+    return written
+
+
+def _results_table(outcomes):
+    from rich.table import Table
+
+    table = Table(title="ours beside the paper (normalized RMSE is sum-to-one over the controllers of an experiment)")
+    for col in ("experiment", "controller", "RMSE", "nRMSE", "paper nRMSE", "tau [s]", "paper tau [s]", "note"):
+        table.add_column(col, justify="right" if col not in ("experiment", "controller", "note") else "left")
+    for o in outcomes:
+        sc = o.scenario
+        unit = {"speed": "m/s", "heading": "rad"}.get(sc.metric, "m")
+        tau_key = "tau_effective" if sc.paper_tau_kind == "effective" else "tau63"
+        for i, (name, row) in enumerate(o.table.items()):
+            tau = row.get(tau_key)
+            paper_tau = sc.paper_tau.get(name)
+            table.add_row(
+                f"{sc.name} ({sc.paper_section})" if i == 0 else "",
+                name,
+                f"{row['rmse']:.4g} {unit}",
+                f"{row['nrmse']:.3f}" if row.get("nrmse") == row.get("nrmse") else "-",
+                f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
+                f"{tau:.2f} ({'eff' if tau_key == 'tau_effective' else 'tau63'})" if tau is not None else "-",
+                f"{paper_tau:.2f}" if paper_tau is not None else "-",
+                "DIVERGED" if row.get("diverged") else "",
+            )
+        table.add_section()
+    return table
+
+
+@app.command()
+def reproduce(
+    only: Annotated[list[str] | None, typer.Option("--only", help="Run only these experiments (repeatable).")] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("out/reproduce"),
+    json_file: Annotated[Path | None, typer.Option("--json", help="Also write the JSON summary here.")] = None,
+    figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Draw the figures.")] = True,
+    fmt: Annotated[str, typer.Option("--format", help="Time-series format: parquet or csv.")] = "parquet",
+) -> None:
+    """Run the paper's six experiments with all their controllers and compare with the paper."""
+    from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
+
+    names = list(only) if only else list(PAPER_EXPERIMENTS)
+    unknown = [n for n in names if n not in PAPER_EXPERIMENTS]
+    if unknown:
+        _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
+    if fmt not in ("parquet", "csv"):
+        _fail(f"--format: must be parquet or csv (got {fmt!r})")
+    scenarios = [load_scenario(f"paper/{n}") for n in names]  # validate everything before running anything
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from auvtrack.experiments import run_experiment, summary_json
+
+    console = _console()
+    outcomes = []
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=console, transient=False,
+    ) as progress:  # fmt: skip
+        task = progress.add_task("compiling / simulating", total=len(scenarios))
+        for sc in scenarios:
+            progress.update(task, description=f"simulating {sc.name}")
+            outcomes.append(run_experiment(sc))
+            progress.advance(task)
+        progress.update(task, description="writing results")
+        for o in outcomes:
+            _write_runs(o, out / "runs", fmt)
+        summary = summary_json(outcomes)
+        from auvtrack.io import atomic_write_text
+
+        atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+        if json_file is not None:
+            atomic_write_text(json_file, json.dumps(summary, indent=2))
+        if figures:
+            progress.update(task, description="drawing figures")
+            _draw_reproduce_figures(outcomes, out / "figures")
+        progress.update(task, description="done")
+    console.print(_results_table(outcomes))
+    console.print(f"results in {out}/ (summary.json, runs/, figures/)")
+
+
+def _draw_reproduce_figures(outcomes, fig_dir: Path) -> None:
+    from auvtrack.plots.experiments import plot_experiment
+
+    for o in outcomes:
+        _save_figure(plot_experiment(o), fig_dir / f"{o.scenario.name}.png")
+    try:
+        from auvtrack.control.bank import default_bank  # noqa: F401
+        from auvtrack.fuzzy import table1
+        from auvtrack.plots.fuzzy import plot_control_surfaces, plot_membership
+    except ImportError:  # the fuzzy figures need the fuzzy engine
+        return
+    systems = table1()
+    _save_figure(plot_membership(systems[0]), fig_dir / "membership_functions.png")
+    _save_figure(plot_control_surfaces(systems), fig_dir / "control_surfaces.png")
+    try:
+        from auvtrack.model import paper_auv
+        from auvtrack.plots.stability import plot_surge_time_constant
+    except ImportError:
+        return
+    _save_figure(plot_surge_time_constant(paper_auv()), fig_dir / "surge_time_constant.png")
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="Scenario file (TOML) or shipped name such as paper/speed.")],
+    controller: Annotated[
+        list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run; default: compare list.")
+    ] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("out/run"),
+    sets: Annotated[list[str] | None, typer.Option("--set", help="Override, e.g. simulation.duration=50.")] = None,
+    fmt: Annotated[str, typer.Option("--format", help="parquet or csv.")] = "parquet",
+    figure: Annotated[bool, typer.Option("--figure/--no-figure")] = True,
+) -> None:
+    """Run any scenario file and write its time series, metrics and figure."""
+    from auvtrack.scenarios.loader import load_scenario
+
+    if fmt not in ("parquet", "csv"):
+        _fail(f"--format: must be parquet or csv (got {fmt!r})")
+    sc = load_scenario(scenario, sets)
+    for c in controller or []:
+        if c not in sc.controllers:
+            _fail(f"--controller: unknown controller {c!r}; known: {', '.join(sorted(sc.controllers))}")
+    from auvtrack.experiments import experiment_summary, run_experiment
+    from auvtrack.io import atomic_write_text
+
+    outcome = run_experiment(sc, list(controller) if controller else None)
+    written = _write_runs(outcome, out, fmt)
+    summary = experiment_summary(outcome)
+    atomic_write_text(out / f"{sc.name}_summary.json", json.dumps(summary, indent=2))
+    if figure:
+        from auvtrack.plots.experiments import plot_experiment
+
+        written.append(_save_figure(plot_experiment(outcome), out / f"{sc.name}.png"))
+    console = _console()
+    console.print(_results_table([outcome]))
+    for p in written:
+        console.print(f"wrote {p}")
+
+
+@app.command(name="list")
+def list_scenarios() -> None:
+    """List the scenario files shipped with the package."""
+    from auvtrack.scenarios.loader import load_scenario, shipped_scenarios
+
+    for name in shipped_scenarios():
+        typer.echo(f"{name:24s} {load_scenario(name).description}")
+
+
+def main() -> None:
+    """Console-script entry point: run the app, turning a user's mistake into exit code 2."""
+    try:
+        app()
+    except ConfigError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

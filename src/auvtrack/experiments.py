@@ -1,0 +1,156 @@
+"""The paper's experiments end to end: run every compared controller, measure, and compare with the paper.
+
+:func:`run_experiment` simulates all controllers of one scenario in a single batch and returns an
+:class:`ExperimentOutcome`: the results, the tracked error of each run (the quantity whose RMSE the paper
+normalises, chosen by the scenario's ``metric``), and a metrics table. :func:`summary_json` builds the JSON
+summary of ``auvtrack reproduce``.
+
+Tracked error by ``metric`` (all in SI units):
+
+``speed``        u_ref - u [m/s]
+``depth``        z_ref - z [m]
+``heading``      wrap(psi_ref - psi) [rad]
+``cross_track``  y - f(x): lateral deviation from the path y = f(x) [m]
+``position``     distance to the moving reference point [m]
+``tracking_3d``  sqrt((y - f(x))^2 + (z - z_ref)^2): deviation from the 3-D path in the y-z plane [m]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from auvtrack import metrics
+from auvtrack._version import __version__
+from auvtrack.scenarios.loader import load_scenario, scenario_runs
+from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.result import Result
+from auvtrack.sim.runner import run_batch_specs
+
+# the reference whose steps define the time constants, per metric
+_STEP_CHANNEL = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}
+
+
+def tracked_error(result: Result, scenario: Scenario) -> np.ndarray:
+    """The error signal whose RMSE the experiment reports (see module doc)."""
+    kind = scenario.metric
+    if kind == "speed":
+        return result["e_speed"]
+    if kind == "depth":
+        return result["e_depth"]
+    if kind == "heading":
+        return result["e_heading"]
+    path = scenario.reference.path
+    lateral = result["y"] - path.y_of_x(result["x"])
+    if kind == "cross_track":
+        return lateral
+    if kind == "position":
+        return np.hypot(result["x_ref"] - result["x"], result["y_ref"] - result["y"])
+    return np.hypot(lateral, result["z_ref"] - result["z"])
+
+
+@dataclass
+class ExperimentOutcome:
+    """Everything one experiment produced."""
+
+    scenario: Scenario
+    results: dict[str, Result]
+    errors: dict[str, np.ndarray]
+    table: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def nrmse(self) -> dict[str, float]:
+        """Sum-to-one normalised RMSE over the compared controllers (paper-notes section 4)."""
+        return metrics.normalized_rmse({k: v["rmse"] for k, v in self.table.items()})
+
+
+def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[str, Any]:
+    t = result.time
+    out: dict[str, Any] = {"diverged": result.diverged}
+    finite = np.isfinite(error)
+    out["rmse"] = float(metrics.rmse(error)) if finite.all() else float("nan")
+    out["iae"] = float(metrics.iae(error, t)) if finite.all() else float("nan")
+    if scenario.metric in _STEP_CHANNEL and finite.all():
+        y_name, ref_name = _STEP_CHANNEL[scenario.metric]
+        # the run starts with a step from the initial state to the first set-point: prepend that state at
+        # t = -Ts so the first step counts too, at its true time t = 0
+        y, ref = result[y_name], result[ref_name]
+        dt = scenario.simulation.sample_time
+        steps = metrics.step_metrics(
+            np.concatenate([[t[0] - dt], t]), np.concatenate([[y[0]], y]), np.concatenate([[y[0]], ref])
+        )
+        out["tau63"] = steps["tau63_mean"]
+        out["tau63_steps"] = steps["tau63"]
+        out["tau_effective"] = steps["effective_time_constant_mean"]
+        out["overshoot"] = steps["overshoot_max"]
+        out["settling_time"] = steps["settling_time_mean"]
+    limits = {
+        "tau_u": scenario.actuators.tau_u_max,
+        "tau_r": scenario.actuators.tau_r_max,
+    }
+    for name, limit in limits.items():
+        u = result[name]
+        if np.isfinite(u).all():
+            out[f"effort_{name}"] = float(metrics.control_effort(u, t))
+            out[f"saturated_{name}"] = float(metrics.saturation_fraction(u, limit))
+    delta = result["delta"]
+    if np.isfinite(delta).all():
+        out["effort_tau_q"] = float(metrics.control_effort(result["tau_q"], t))
+        out["saturated_plane"] = float(
+            metrics.saturation_fraction(delta, np.radians(scenario.actuators.plane_max_deg))
+        )
+    return out
+
+
+def run_experiment(scenario: Scenario | str, controllers: list[str] | None = None) -> ExperimentOutcome:
+    """Simulate every compared controller of ``scenario`` in one batch and measure them."""
+    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    results = run_batch_specs(scenario_runs(sc, controllers), sc.simulation)
+    by_name = {r.label: r for r in results}
+    errors = {name: tracked_error(r, sc) for name, r in by_name.items()}
+    table = {name: _run_metrics(r, errors[name], sc) for name, r in by_name.items()}
+    outcome = ExperimentOutcome(scenario=sc, results=by_name, errors=errors, table=table)
+    for name, value in outcome.nrmse().items():
+        table[name]["nrmse"] = value
+    return outcome
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple | np.ndarray):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.floating | float):
+        return None if not np.isfinite(x) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def experiment_summary(outcome: ExperimentOutcome) -> dict[str, Any]:
+    """One experiment's entry of the JSON summary (see README, "JSON summary")."""
+    sc = outcome.scenario
+    controllers = {}
+    for name, row in outcome.table.items():
+        entry = {"rmse": row["rmse"], "nrmse": row.get("nrmse"), "tau63": row.get("tau63")}
+        entry.update({k: v for k, v in row.items() if k not in entry})
+        controllers[name] = entry
+    return _clean(
+        {
+            "name": sc.name,
+            "section": sc.paper_section,
+            "metric": sc.metric,
+            "controllers": controllers,
+            "paper": dict(sc.paper_nrmse),
+            "paper_tau": dict(sc.paper_tau),
+            "paper_tau_kind": sc.paper_tau_kind if sc.paper_tau else None,
+        }
+    )
+
+
+def summary_json(outcomes: list[ExperimentOutcome]) -> dict[str, Any]:
+    """The whole JSON summary: ``{"version": ..., "experiments": [...]}``."""
+    return {"version": __version__, "experiments": [experiment_summary(o) for o in outcomes]}

@@ -1,0 +1,142 @@
+"""Figures of the paper's experiments in the manner of its Figures 8 and 10-14.
+
+Each figure shows the reference and every controller, the tracked error over time, and (for the 3-D cases) the
+3-D trajectory with depth drawn downward. Axes carry units; every function returns the Figure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from auvtrack.experiments import ExperimentOutcome
+
+_COLORS = {"PID": "tab:blue", "FLC": "tab:green", "FAPID": "tab:red", "DFFL": "tab:purple"}
+_REF = dict(color="k", ls="--", lw=1.2, label="reference")
+
+
+def _color(name: str) -> str:
+    return _COLORS.get(name, "tab:gray")
+
+
+def _error_axis(ax, outcome: ExperimentOutcome, ylabel: str) -> None:
+    for name, err in outcome.errors.items():
+        r = outcome.results[name]
+        rmse = outcome.table[name]["rmse"]
+        ax.plot(r.time, err, color=_color(name), lw=1.0, label=f"{name} (RMSE {rmse:.3g})")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _time_axis(ax, outcome: ExperimentOutcome, column: str, ref: str | None, ylabel: str, scale=1.0) -> None:
+    first = next(iter(outcome.results.values()))
+    if ref is not None:
+        ax.plot(first.time, scale * first[ref], **_REF)
+    for name, r in outcome.results.items():
+        ax.plot(r.time, scale * r[column], color=_color(name), lw=1.2, label=name)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def plot_speed(outcome: ExperimentOutcome) -> Figure:
+    """Figure 8 style: surge speed against its steps, the error, and the thrust."""
+    fig = Figure(figsize=(9, 8), layout="constrained")
+    ax = fig.subplots(3, 1, sharex=True)
+    _time_axis(ax[0], outcome, "u", "u_ref", "surge speed u [m/s]")
+    _error_axis(ax[1], outcome, "speed error [m/s]")
+    _time_axis(ax[2], outcome, "tau_u", None, "thrust tau_u [N]")
+    ax[2].set_xlabel("time [s]")
+    fig.suptitle(f"{outcome.scenario.description}")
+    return fig
+
+
+def plot_depth(outcome: ExperimentOutcome) -> Figure:
+    """Figure 10 style: depth (down) against its steps, pitch, and the depth error."""
+    fig = Figure(figsize=(9, 8), layout="constrained")
+    ax = fig.subplots(3, 1, sharex=True)
+    _time_axis(ax[0], outcome, "z", "z_ref", "depth z [m]")
+    ax[0].invert_yaxis()
+    _time_axis(ax[1], outcome, "theta", None, "pitch theta [deg]", scale=180 / np.pi)
+    _error_axis(ax[2], outcome, "depth error [m]")
+    fig.suptitle(f"{outcome.scenario.description}")
+    return fig
+
+
+def plot_horizontal(outcome: ExperimentOutcome) -> Figure:
+    """Figure 11 style: the path in the x-y plane and the cross-track error."""
+    fig = Figure(figsize=(9, 7), layout="constrained")
+    ax = fig.subplots(2, 1)
+    path = outcome.scenario.reference.path
+    xs = np.concatenate([r["x"] for r in outcome.results.values()])
+    xs = xs[np.isfinite(xs)]
+    xp = np.linspace(xs.min(), xs.max(), 2000)
+    ax[0].plot(xp, path.y_of_x(xp), **_REF)
+    for name, r in outcome.results.items():
+        ax[0].plot(r["x"], r["y"], color=_color(name), lw=1.2, label=name)
+    ax[0].set_xlabel("x (north) [m]")
+    ax[0].set_ylabel("y (east) [m]")
+    ax[0].legend(fontsize=8)
+    ax[0].grid(alpha=0.3)
+    _error_axis(ax[1], outcome, "tracked error [m]")
+    fig.suptitle(f"{outcome.scenario.description}")
+    return fig
+
+
+def plot_3d(outcome: ExperimentOutcome) -> Figure:
+    """Figures 12-14 style: 3-D trajectory (depth down), y against x, depth against time, and the error."""
+    fig = Figure(figsize=(11, 9), layout="constrained")
+    grid = fig.add_gridspec(3, 2)
+    ax3 = fig.add_subplot(grid[0:2, 0], projection="3d")
+    axy = fig.add_subplot(grid[0, 1])
+    axz = fig.add_subplot(grid[1, 1])
+    axe = fig.add_subplot(grid[2, :])
+    path = outcome.scenario.reference.path
+    first = next(iter(outcome.results.values()))
+    xs = np.concatenate([r["x"] for r in outcome.results.values()])
+    xs = xs[np.isfinite(xs)]
+    xp = np.linspace(xs.min(), xs.max(), 2000)
+    zp = np.interp(xp, first["x"], first["z_ref"]) if np.isfinite(first["x"]).all() else np.zeros_like(xp)
+    ax3.plot(xp, path.y_of_x(xp), zp, **_REF)
+    axy.plot(xp, path.y_of_x(xp), **_REF)
+    axz.plot(first.time, first["z_ref"], **_REF)
+    for name, r in outcome.results.items():
+        c = _color(name)
+        ax3.plot(r["x"], r["y"], r["z"], color=c, lw=1.0, label=name)
+        axy.plot(r["x"], r["y"], color=c, lw=1.0, label=name)
+        axz.plot(r.time, r["z"], color=c, lw=1.0, label=name)
+    ax3.invert_zaxis()
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("depth z [m]")
+    ax3.legend(fontsize=8)
+    axy.set_xlabel("x [m]")
+    axy.set_ylabel("y [m]")
+    axy.grid(alpha=0.3)
+    axz.invert_yaxis()
+    axz.set_xlabel("time [s]")
+    axz.set_ylabel("depth z [m]")
+    axz.grid(alpha=0.3)
+    sc = outcome.scenario
+    if sc.disturbance.waves.enabled:
+        w = sc.disturbance.waves
+        axy.axvspan(w.x_min, w.x_max, color="tab:cyan", alpha=0.15, label="waves")
+        axy.legend(fontsize=8)
+    _error_axis(axe, outcome, "3-D tracking error [m]")
+    fig.suptitle(sc.description)
+    return fig
+
+
+def plot_experiment(outcome: ExperimentOutcome) -> Figure:
+    """The figure of an experiment, chosen by its metric."""
+    kind = outcome.scenario.metric
+    if kind == "speed":
+        return plot_speed(outcome)
+    if kind in ("depth",):
+        return plot_depth(outcome)
+    if kind in ("cross_track", "position", "heading"):
+        return plot_horizontal(outcome)
+    return plot_3d(outcome)

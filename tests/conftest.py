@@ -1,0 +1,27 @@
+"""Shared helpers: integrate the model with the kernel's own compiled RK4 step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvtrack.sim.kernel import rk4_step
+
+
+def rk4_integrate(s0, tau, p, h, n_steps, record=False):
+    """``n_steps`` kernel RK4 steps of size h with constant tau = (tau_u, tau_q, tau_r), no disturbance.
+
+    Returns the final state, or the (n_steps + 1, 10) trajectory if ``record``.
+    """
+    s = np.array(s0, dtype=float)
+    d = np.zeros(8)
+    k1, k2, k3, k4, tmp = (np.empty(10) for _ in range(5))
+    traj = np.empty((n_steps + 1, 10)) if record else None
+    if record:
+        traj[0] = s
+    t = 0.0
+    for i in range(n_steps):
+        rk4_step(t, s, h, float(tau[0]), float(tau[1]), float(tau[2]), p, d, k1, k2, k3, k4, tmp)
+        t += h
+        if record:
+            traj[i + 1] = s
+    return traj if record else s
