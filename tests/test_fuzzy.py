@@ -230,10 +230,14 @@ def test_hand_derived_table1_dkp():
     """dKp at (e, ec) = (0.25, 0): Z fires 0.75 (Z,Z -> Z), PS fires 0.25 (PS,Z -> NS).
 
     Aggregate (piecewise linear): 0 at -2, 0.25 on [-1.75, -0.75], up to 0.75 at -0.25, 0.75 on [-0.25, 0.25],
-    down to 0 at 1. Area 19/16, moment -11/32, centroid -11/38 (computed by hand). Gaussian tails add < 1e-9.
+    down to 0 at 1. Area 19/16, moment -11/32, centroid -11/38 (computed by hand). Gaussian tail:
+    PB(e = 0.25) = 2^-30.25 (2.75 spacings from its centre) fires (PB, Z) -> NM, which adds w on [-3, -2]
+    (area w, moment -2.5 w); other tails are <= 2^-36.
     """
     kp = table1(resolution=24001)[0]  # h = 2.5e-4: every kink of the aggregate is a grid node
-    assert kp.evaluate(0.25, 0.0) == pytest.approx(-11 / 38, abs=1e-7)
+    w = 2.0**-30.25
+    assert kp.evaluate(0.25, 0.0) == pytest.approx((-11 / 32 - 2.5 * w) / (19 / 16 + w), abs=2e-10)
+    assert kp.evaluate(0.25, 0.0) == pytest.approx(-11 / 38, abs=2e-9)
     xs = [-2, -1.75, -0.75, -0.25, 0.25, 1]
     assert _centroid_pl(xs, [0, 0.25, 0.25, 0.75, 0.75, 0]) == pytest.approx(-11 / 38, abs=1e-15)
     fired = kp.firing(0.25, 0.0)
@@ -247,13 +251,18 @@ def test_hand_derived_flc():
     """FLC at (0.5, 0): Z,Z -> Z and PS,Z -> PS both fire 0.5; output terms spaced 1/3 on (-1, 1).
 
     Aggregate: 0 at -1/3, 0.5 on [-1/6, 1/2], 0 at 2/3: symmetric about 1/6, so the centroid is 1/6.
-    At (-3, 3) (NB, PB -> Z, plus NB,PM -> NS and NM,PB -> PS at 1/16... symmetric) the output is exactly 0.
+    Area A = 5/12, moment M = A / 6. Gaussian tail: PB(e = 0.5) = exp(-(2.5 h)^2 / (2 sigma^2)) = 2^-25 exactly
+    (sigma = h / (2 sqrt(2 ln 2))), rule (PB, Z) -> PB clips the PB output Gaussian at w = 2^-25, which is >= w
+    for u >= 1/6 and adds w on (2/3, 1] (area w/3, moment 5w/18). Other tails are <= 2^-36.
+    At (-3, 3) the fired rules are symmetric about u = 0, so the output is 0.
     """
-    u = standard_flc(resolution=24001)
-    assert u.evaluate(0.5, 0.0) == pytest.approx(1 / 6, abs=1e-7)
+    u = standard_flc(resolution=24001)  # kinks of the aggregate on grid nodes
+    w = 2.0**-25
+    assert u.firing(0.5, 0.0)[2]["strength"] == pytest.approx(w, rel=1e-12)
+    assert u.evaluate(0.5, 0.0) == pytest.approx((5 / 72 + 5 * w / 18) / (5 / 12 + w / 3), abs=2e-10)
     assert u.evaluate(-3.0, 3.0) == pytest.approx(0.0, abs=1e-12)
-    # height defuzzifier: (0.5 * 0 + 0.5 * 1/3) / (0.5 + 0.5)
-    assert standard_flc(defuzzifier="height").evaluate(0.5, 0.0) == pytest.approx(1 / 6, abs=1e-9)
+    # height defuzzifier: (0.5 * 0 + 0.5 * 1/3 + w * 1) / (0.5 + 0.5 + w), the PB tail rule at its peak 1
+    assert standard_flc(defuzzifier="height").evaluate(0.5, 0.0) == pytest.approx((1 / 6 + w) / (1 + w), abs=1e-10)
 
 
 def test_height_is_weighted_average_of_peaks():
@@ -343,25 +352,26 @@ def test_sparse_rule_base_rejected_naming_region():
     rows[4][2] = "-"
     with pytest.raises(ConfigError) as exc:
         FuzzySystem(e, ec, out, table=rows)
-    assert "e = 1," in exc.value.reason and "ec = -1," in exc.value.reason
+    assert "e = 1," in exc.value.reason and "ec = -1;" in exc.value.reason
+    assert "e in [0.999, 1.001], ec in [-1.001, -0.999]" in exc.value.reason
 
 
-def test_coverage_accepts_overlapping_sparse_base():
-    # rows NS..PS only, but with wide inner triangles and Gaussian ends, every point still fires >= 1e-3? No:
-    # triangles have compact support, so removing the whole NB row leaves e near -3 to the NB Gaussian only.
-    e, ec, out = seven_terms("e"), seven_terms("ec"), seven_terms("u")
-    rows = [r.split() for r in fuzzy.FLC_TABLE]
-    rows[0] = ["-"] * 7
-    with pytest.raises(ConfigError):
-        FuzzySystem(e, ec, out, table=rows)
-    # ...unless the coverage threshold is lowered below the NM triangle's value there: NM is 0 at e = -3 and NB
-    # is needed, so still rejected; the NB row alone (other rows empty) covers e in [-3, -2 + ...] only.
-    three_terms = LinguisticVariable("x", (-1.0, 1.0), {"N": LeftShoulder(-1.0, 0.0), "P": RightShoulder(0.0, 1.0)})
-    ok = FuzzySystem(three_terms, three_terms, out, rules=[("N", "N", "NB"), ("P", "P", "PB"), ("N", "P", "Z"),
-                                                           ("P", "N", "Z")])
-    assert len(ok.rules) == 4
-    with pytest.raises(ConfigError):  # at e = 0 only... N(0) = P(0) = 0: nothing fires on the line e = 0
-        FuzzySystem(three_terms, three_terms, out, rules=ok.rules, min_firing=1e-6)
+def test_coverage_exact_on_shoulders():
+    out = seven_terms("u")
+    # overlapping shoulders: N + P = 1 everywhere, the 2x2 base covers the box
+    x = LinguisticVariable("x", (-1.0, 1.0), {"N": LeftShoulder(-0.5, 0.5), "P": RightShoulder(-0.5, 0.5)})
+    rules = [("N", "N", "NB"), ("P", "P", "PB"), ("N", "P", "Z"), ("P", "N", "Z")]
+    assert len(FuzzySystem(x, x, out, rules=rules).rules) == 4
+    # dropping (N, P) leaves the corner e < 0.5 - 2t, ec > -0.5 + 2t (t = min_firing) uncovered
+    with pytest.raises(ConfigError) as exc:
+        FuzzySystem(x, x, out, rules=rules[:2] + rules[3:])
+    assert "e = -1," in exc.value.reason
+    assert "e in [-1, -0.499], ec in [0.499, 1]" in exc.value.reason
+    # shoulders that only touch at 0: nothing fires on the line e = 0 (a set of zero area, still found)
+    y = LinguisticVariable("y", (-1.0, 1.0), {"N": LeftShoulder(-1.0, 0.0), "P": RightShoulder(0.0, 1.0)})
+    with pytest.raises(ConfigError) as exc:
+        FuzzySystem(y, y, out, rules=rules, min_firing=1e-9)
+    assert "e = 0," in exc.value.reason or "ec = 0;" in exc.value.reason
 
 
 def test_rule_errors():

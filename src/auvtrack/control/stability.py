@@ -1020,7 +1020,8 @@ class LyapunovReport:
     status : str
         ``"certified"`` (P found and verified), ``"infeasible"`` (the solver proved no CQLF exists, up to its
         tolerance), ``"unverified"`` (the solver returned a P that failed the numeric check),
-        ``"ill_posed"`` (a vertex loop has no state-space form, or is unstable so no CQLF can exist),
+        ``"ill_posed"`` (a vertex loop has no state-space form: ``m11 + Kd <= 0``), ``"unstable_vertex"``
+        (a vertex loop is unstable, so no Lyapunov function can exist),
         ``"solver_failure"``.
     certified : bool
         ``status == "certified"``.
@@ -1221,7 +1222,7 @@ def common_lyapunov(
     unstable = [i for i, a in enumerate(mats) if not np.all(np.linalg.eigvals(a).real < 0)]
     if unstable:
         return LyapunovReport(
-            "ill_posed",
+            "unstable_vertex",
             False,
             None,
             len(mats),

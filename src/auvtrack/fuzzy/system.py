@@ -195,20 +195,16 @@ class FuzzySystem:
             return
         bad = np.argwhere(~covered)
         p, q = bad[0]
-
-        def cell(points: np.ndarray, k: int) -> tuple[float, float]:
-            # widen a probe point to its enclosing cell of uncovered probes along that axis
-            return float(points[max(k - 1, 0)]), float(points[min(k + 1, points.size - 1)])
-
-        (e_a, e_b), (c_a, c_b) = cell(pe, p), cell(pc, q)
-        e_lo, e_hi = pe[bad[:, 0]].min(), pe[bad[:, 0]].max()
-        c_lo, c_hi = pc[bad[:, 1]].min(), pc[bad[:, 1]].max()
+        # bounding box of the uncovered probes, widened to the neighbouring probe lines (the enclosing cells)
+        e_lo = pe[max(bad[:, 0].min() - 1, 0)]
+        e_hi = pe[min(bad[:, 0].max() + 1, pe.size - 1)]
+        c_lo = pc[max(bad[:, 1].min() - 1, 0)]
+        c_hi = pc[min(bad[:, 1].max() + 1, pc.size - 1)]
         raise ConfigError(
             "rules",
             f"{len(self._rules)} rules",
-            f"no rule fires (strength >= {t:g}) near e = {pe[p]:.6g}, ec = {pc[q]:.6g} "
-            f"(cell e in [{e_a:.6g}, {e_b:.6g}], ec in [{c_a:.6g}, {c_b:.6g}]); uncovered points span "
-            f"e in [{e_lo:.6g}, {e_hi:.6g}], ec in [{c_lo:.6g}, {c_hi:.6g}]",
+            f"no rule fires (strength >= {t:g}) at e = {pe[p]:.6g}, ec = {pc[q]:.6g}; the uncovered region lies "
+            f"in e in [{e_lo:.6g}, {e_hi:.6g}], ec in [{c_lo:.6g}, {c_hi:.6g}]",
         )
 
     # -- properties -------------------------------------------------------------------------------------------

@@ -63,7 +63,7 @@ def plot_surge_time_constant(
     speed: float = 0.0,
     n: int = 101,
 ) -> Figure:
-    """Filled map of the surge time constant ``tau_d(Kp, Kd) = (m11 + Kd) / (d11 + Kp)`` (the paper's Figure 9).
+    """Map of the surge time constant ``tau_d(Kp, Kd) = (m11 + Kd) / (d11 + Kp)`` (paper Figure 9).
 
     Parameters
     ----------
@@ -144,7 +144,8 @@ def plot_stable_region(
     kp = np.linspace(kp_lo, kp_hi, int(n))
     ki = np.linspace(ki_lo, ki_hi, int(n))
     stable = np.array(
-        [[pid_loop_is_stable(channel, p, i, kd, params, speed=speed, tf=tf) for p in kp] for i in ki], dtype=float
+        [[pid_loop_is_stable(channel, p, i, kd, params, speed=speed, tf=tf) for p in kp] for i in ki],
+        dtype=float,
     )
     fig, ax = _axes(ax)
     kp_g, ki_g = np.meshgrid(kp, ki)
