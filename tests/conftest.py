@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
+
+# the benchmarks package (benchmarks/pure_python.py is a test reference too) lives beside tests/
+_ROOT = str(Path(__file__).resolve().parent.parent)
+if _ROOT not in sys.path:
+    sys.path.insert(0, _ROOT)
 
 from auvtrack.sim.kernel import rk4_step
 

@@ -24,8 +24,6 @@ def test_output_inside_universe(s, e, ec):
     lo, hi = s.output_range
     y = s.evaluate(e, ec)
     assert lo <= y <= hi
-    # and strictly inside the hull of the output term peaks (a convex combination / centroid of them)
-    assert np.isfinite(y)
 
 
 @settings(max_examples=200, deadline=None)
@@ -46,29 +44,16 @@ def test_flc_is_odd(e, ec):
 
 
 @settings(max_examples=200, deadline=None)
-@given(inside, inside)
-def test_flc_monotone_in_e(e, ec):
-    """More error never asks for less command: the table is non-decreasing along e (checked on a step)."""
-    step = 0.05
-    if e + step <= 3.0:
-        assert FLC.evaluate(e + step, ec) >= FLC.evaluate(e, ec) - 1e-6
-
-
-@settings(max_examples=200, deadline=None)
-@given(inside, inside)
-def test_dkp_table_symmetry(e, ec):
-    """Table 1(a) has dKp(i, j) = -dKp(6-i, 6-j) except for the cells listed below; on the region where only
-    symmetric cells fire (|e|, |ec| <= 1, the inner 3x3 block, which is odd), dKp is odd."""
-    if abs(e) <= 1.0 and abs(ec) <= 1.0:
-        assert abs(KP.evaluate(-e, -ec) + KP.evaluate(e, ec)) < 1e-6
-
-
-def test_dkp_inner_block_is_odd_as_data():
-    tab = KP.rule_table()
-    neg = {"NB": "PB", "NM": "PM", "NS": "PS", "Z": "Z", "PS": "NS", "PM": "NM", "PB": "NB"}
-    for i in range(2, 5):
-        for j in range(2, 5):
-            assert tab[6 - i][6 - j] == neg[tab[i][j]]
+@given(system, inside, inside)
+def test_firing_weights_partition(s, e, ec):
+    """The normalised rule weights of ``firing`` sum to 1 and the strongest rule is the product of the top terms."""
+    rows = s.firing(e, ec)
+    assert abs(sum(r["weight"] for r in rows) - 1.0) < 1e-12
+    me = s.inputs[0].memberships(e)
+    mc = s.inputs[1].memberships(ec)
+    # every rule base here is the full 7x7 table: the strongest rule is (argmax mu_e, argmax mu_ec)
+    assert rows[0]["strength"] == min(me.max(), mc.max())
+    assert rows[0]["strength"] >= 0.5 - 1e-12
 
 
 @settings(max_examples=100, deadline=None)

@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import rk4_integrate
 from scipy.integrate import solve_ivp
 
 from auvtrack.model import derivatives, make_vehicle, paper_auv
+from conftest import rk4_integrate
 
 STEPS = (10, 20, 40, 80, 160)
 
@@ -32,7 +32,13 @@ def test_rk4_order_coupled_motion():
     tau = np.array([300.0, 40.0, 30.0])
     T = 4.0
     sol = solve_ivp(
-        lambda t, s: derivatives(s, tau, p), (0, T), s0, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True
+        lambda t, s: derivatives(s, tau, p),
+        (0, T),
+        s0,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        dense_output=True,
     )
     grid = sol.sol(np.linspace(0, T, 401))
     assert np.all(np.sign(grid[5:]).T == np.sign(s0[5:]))  # the premise: no sign change of a velocity

@@ -125,7 +125,9 @@ def test_shape_handling():
     # a list of VehicleParams, one per row
     vehicles = [p, p2, p, p2, p2]
     b = derivatives(states, tau, vehicles)
-    assert np.array_equal(b, np.stack([derivatives(s, tau, v) for s, v in zip(states, vehicles, strict=True)]))
+    assert np.array_equal(
+        b, np.stack([derivatives(s, tau, v) for s, v in zip(states, vehicles, strict=True)])
+    )
     assert not np.array_equal(b[1], derivatives(states[1], tau, p))  # the second vehicle really is used
     # packed arrays, (N_PARAMS,) and (N, N_PARAMS)
     assert np.array_equal(derivatives(states, tau, p.pack()), derivatives(states, tau, p))

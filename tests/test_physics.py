@@ -17,12 +17,12 @@ import math
 
 import numpy as np
 import pytest
-from conftest import rk4_integrate
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from auvtrack.model import paper_auv
 from auvtrack.model.params import P_GMLB
+from conftest import rk4_integrate
 
 M_DIAG = np.array([215.0, 265.0, 265.0, 160.0, 80.0])
 K = 72.52

@@ -188,6 +188,62 @@ def run(
         console.print(f"wrote {p}")
 
 
+@app.command()
+def certify(
+    scenario: Annotated[str, typer.Argument(help="Scenario whose controllers to certify.")] = "paper/comprehensive",
+    controller: Annotated[str, typer.Option("--controller", "-c", help="Controller family.")] = "FAPID",
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON instead of the table.")] = False,
+    heave: Annotated[bool, typer.Option("--heave/--no-heave", help="Depth cascade with heave coupling.")] = False,
+    tf: Annotated[float, typer.Option("--tf", help="Derivative filter time constant of the model [s].")] = 0.0,
+    speed: Annotated[float | None, typer.Option("--speed", help="Cruise speed U0 [m/s] (default: scenario).")] = None,
+) -> None:
+    """Certify the scheduled gains of a controller: per-channel vertex test, Lyapunov certificate, margins.
+
+    Exit code 0 if no channel is unstable, 1 if one is, 2 for bad input.
+    """
+    import numpy as np
+
+    from auvtrack.control.certification import certify_autopilot
+    from auvtrack.scenarios.loader import load_scenario
+    from auvtrack.sim.runner import sample_references
+
+    sc = load_scenario(scenario)
+    if controller not in sc.controllers:
+        _fail(f"--controller: unknown controller {controller!r}; known: {', '.join(sorted(sc.controllers))}")
+    cruise = speed if speed is not None else float(np.max(np.abs(sample_references(sc.reference, sc.simulation)[:, 0])))
+    report = certify_autopilot(sc.autopilot(controller), sc.vehicle.nominal(), speed=cruise or 1.0, heave=heave, tf=tf)
+    if json_out:
+        typer.echo(json.dumps(report.to_dict(), indent=2))
+    else:
+        typer.echo(f"{controller} in {sc.name}: vehicle {sc.vehicle.nominal().name}")
+        typer.echo(report.format_text())
+    if any(ch.verdict == "UNSTABLE" for ch in report.channels.values()):
+        raise typer.Exit(1)
+
+
+@app.command()
+def tune(
+    write: Annotated[bool, typer.Option("--write", help="Rewrite the tuned section of the shipped library.")] = False,
+    family: Annotated[list[str] | None, typer.Option("--family", help="FLC and/or FAPID (default both).")] = None,
+) -> None:
+    """Re-run the deterministic tuning of the FLC and FAPID scalings (see auvtrack.tuning)."""
+    from auvtrack import tuning
+
+    families = list(family) if family else ["FLC", "FAPID"]
+    for f in families:
+        if f not in ("FLC", "FAPID"):
+            _fail(f"--family: must be FLC or FAPID (got {f!r})")
+    results = tuning.tune_all(families)
+    text = tuning.tuned_section(results)
+    typer.echo(text)
+    if write:
+        from importlib import resources
+
+        path = Path(str(resources.files("auvtrack.scenarios").joinpath("paper", "controllers.toml")))
+        tuning.write_tuned(results, path)
+        typer.echo(f"wrote {path}")
+
+
 @app.command(name="list")
 def list_scenarios() -> None:
     """List the scenario files shipped with the package."""

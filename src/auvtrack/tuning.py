@@ -133,7 +133,7 @@ def _objective(results: Sequence[Result], scenario: Scenario) -> np.ndarray:
 def evaluate(family: str, loop: str, specs: Sequence[LoopSpec], scenario: Scenario) -> np.ndarray:
     """RMSE of the tracked error of each candidate on the loop's tuning case (inf if rejected or diverged)."""
     sim = scenario.simulation.model_copy(update={"record_every": OBJECTIVE_RECORD_EVERY})
-    base_run = scenario_runs(scenario, ["PID"])[0]
+    base_run = scenario_runs(scenario, ["PID"], check_stability=False)[0]  # candidates are certified below
     values = np.full(len(specs), math.inf)
     todo = [i for i, s in enumerate(specs) if certified(loop, s, scenario)]
     for start in range(0, len(todo), CHUNK):

@@ -17,6 +17,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from auvtrack.errors import ConfigError, from_pydantic
@@ -120,11 +121,24 @@ def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     return scenario_from_dict(apply_overrides(data, overrides), origin)
 
 
-def scenario_runs(scenario: Scenario, controllers: Iterable[str] | None = None) -> list[RunSpec]:
-    """One :class:`RunSpec` per compared controller (all sharing the same references)."""
+def scenario_runs(
+    scenario: Scenario, controllers: Iterable[str] | None = None, *, check_stability: bool = True
+) -> list[RunSpec]:
+    """One :class:`RunSpec` per compared controller (all sharing the same references).
+
+    With ``check_stability`` (default) every PID/FAPID loop must pass the exact vertex test of its reachable
+    gains (:func:`auvtrack.control.certification.require_stable`), else :class:`ConfigError`.
+    """
     names = list(controllers) if controllers is not None else list(scenario.compare)
     reference = sample_references(scenario.reference, scenario.simulation)
     plant, nominal = scenario.vehicle.build(), scenario.vehicle.nominal()
+    if check_stability:
+        from auvtrack.control.certification import require_stable
+
+        cruise = float(np.max(np.abs(reference[:, 0]))) or 1.0
+        for name in names:
+            # the gains were designed for the nominal vehicle: that is what they must be stable for
+            require_stable(scenario.autopilot(name), nominal, speed=cruise, where=f"controllers.{name}")
     x0 = scenario.initial.vector()
     return [
         RunSpec(

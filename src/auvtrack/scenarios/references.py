@@ -10,7 +10,7 @@ Profiles (speed [m/s], depth [m], heading and pitch [deg at this boundary]) are 
 An optional first-order ``prefilter`` [s] smooths a profile (exact discretisation at the sample rate).
 
 Paths give the reference point (x_r(t), y_r(t)) that pursuit guidance heads for: it moves along x at ``speed``
-from ``x0`` (starting at ``start`` seconds) and its lateral position is y = f(x):
+from ``x0`` (starting at ``start`` seconds) and its lateral position is y = f(x) (for x < x0, f(x) = f(x0) = y0):
 
 ``line``      y = y0
 ``sinusoid``  y = y0 + amplitude sin(2 pi (x - x0) / wavelength)
@@ -90,7 +90,8 @@ class Path(BaseModel):
     def y_of_x(self, x) -> np.ndarray:
         """Lateral position f(x) [m] of the path at x [m]."""
         x = np.asarray(x, dtype=float)
-        phase = (x - self.x0) / self.wavelength
+        # the path starts at x0: before it, it continues straight at its starting offset
+        phase = np.maximum(x - self.x0, 0.0) / self.wavelength
         if self.kind == "line":
             return np.full_like(x, self.y0)
         if self.kind == "sinusoid":
