@@ -1,12 +1,14 @@
 """Scenario-steps per second of the compiled PID closed loop, beside a pure-Python loop of the same equations.
 
-Run: ``python -m benchmarks.bench_closed_loop`` (add ``--quick`` for a short run). The ``paper/speed`` scenario
-(speed PID, 20 Hz, 2 RK4 substeps per sample) is replicated into batches of 1, 100 and 10,000 runs and simulated
-by one kernel call each, without recording (``record=False``), after one warm-up call that excludes compilation.
-The pure-Python loop (``benchmarks/pure_python.py``: floats, ``math``, one function call per step) runs the same
-scenario in the same process; its trajectory is first checked against the kernel's (to 1e-9), so the ratio
-compares like with like. A "scenario-step" is one controller sample (2 RK4 steps) of one scenario.
-Timings on shared machines are noisy: each figure is the best of ``repeats`` runs.
+Run: ``python -m benchmarks.bench_closed_loop`` (``--quick`` for a short run, ``--json`` to print the dict).
+
+The ``paper/speed`` scenario (speed PID, 20 Hz, 2 RK4 substeps per sample) is replicated into batches of
+1, 100 and 10,000 runs and simulated by one kernel call each, without recording (``record=False``), after
+one warm-up call that excludes compilation. The pure-Python loop (``benchmarks/pure_python.py``: floats,
+``math``, one function call per step) runs the same scenario in the same process; its trajectory is first
+checked against the kernel's (to 1e-9), so the ratio compares like with like. A "scenario-step" is one
+controller sample (2 RK4 steps) of one scenario. Timings on shared machines are noisy: each figure is the
+best of ``repeats`` runs.
 """
 
 from __future__ import annotations
@@ -91,7 +93,8 @@ def run(quick: bool = False) -> dict:
 
 def _table(res: dict) -> str:
     lines = [
-        f"{res['scenario']}, numba threads = {res['threads']}; trajectories agree to {res['max_trajectory_difference']:.1e}",
+        f"{res['scenario']}, numba threads = {res['threads']}; "
+        f"trajectories agree to {res['max_trajectory_difference']:.1e}",
         f"{'implementation':<28}{'steps/s':>14}{'ratio':>12}",
         f"{'pure Python (1 scenario)':<28}{res['pure_python_steps_per_s']:>14.3g}{1.0:>12.1f}",
     ]

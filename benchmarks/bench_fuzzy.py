@@ -1,6 +1,7 @@
 """Benchmark of fuzzy inference: auvtrack exact / table paths vs scikit-fuzzy and simpful, side by side.
 
-Run ``python benchmarks/bench_fuzzy.py [--quick]``. Prints a table of per-pair / per-call times and ratios; the
+Run ``python benchmarks/bench_fuzzy.py [--quick]``. Prints a table of per-pair / per-call times and ratios;
+the
 machines are shared and noisy, so compare the ratios of one run, never assert times.
 """
 
@@ -16,7 +17,8 @@ from auvtrack.fuzzy import Gaussian, table1
 from auvtrack.fuzzy.compiled import eval_exact_many, eval_table_many, fuzzy_eval
 
 
-@njit(cache=True)
+# no cache=True: a cached caller is not recompiled when compiled.py changes (numba tracks only its own file)
+@njit
 def _table_loop(bank, e, ec):
     acc = 0.0
     for n in range(e.shape[0]):
@@ -24,7 +26,7 @@ def _table_loop(bank, e, ec):
     return acc
 
 
-@njit(cache=True)
+@njit
 def _exact_loop(bank, e, ec):
     acc = 0.0
     for n in range(e.shape[0]):
@@ -150,8 +152,10 @@ def run(quick: bool = False) -> dict:
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     res = run(quick="--quick" in argv)
-    print(f"fuzzy inference, Table-1 dKp (resolution {res['resolution']}, table {res['table_size']}^2), "
-          f"{res['n_pairs']} random pairs")
+    print(
+        f"fuzzy inference, Table-1 dKp (resolution {res['resolution']}, table {res['table_size']}^2), "
+        f"{res['n_pairs']} random pairs"
+    )
     rows = [
         ("exact, batched (eval_exact_many)", res["fuzzy_exact_us_per_pair"]),
         ("exact, inside a numba loop (fuzzy_eval)", res["fuzzy_exact_loop_us_per_pair"]),
@@ -165,9 +169,11 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'path':48s} {'us / pair':>12s} {'ns / pair':>12s}")
     for name, us in rows:
         print(f"{name:48s} {us:12.4f} {us * 1e3:12.1f}")
-    print(f"ratios: skfuzzy / exact = {res['ratio_skfuzzy_over_exact']:.0f}x, simpful / exact = "
-          f"{res['ratio_simpful_over_exact']:.0f}x, exact / table = {res['ratio_exact_over_table']:.0f}x, "
-          f"scalar evaluate / batched exact = {res['ratio_scalar_evaluate_over_exact']:.0f}x")
+    print(
+        f"ratios: skfuzzy / exact = {res['ratio_skfuzzy_over_exact']:.0f}x, simpful / exact = "
+        f"{res['ratio_simpful_over_exact']:.0f}x, exact / table = {res['ratio_exact_over_table']:.0f}x, "
+        f"scalar evaluate / batched exact = {res['ratio_scalar_evaluate_over_exact']:.0f}x"
+    )
 
 
 if __name__ == "__main__":

@@ -7,8 +7,8 @@ the kernel's to rounding and the timing comparison is like for like:
 
 * controller sample ``ts``, command held over the sample (ZOH), ``n_sub`` RK4 steps of ``ts / n_sub``;
 * PID: filtered error rate ``ec_k = a ec_{k-1} + (e_k - e_{k-1}) / (Tf + Ts)``, ``v = Kp e + I + Kd ec``,
-  command clamped to the thrust limit, conditional-integration anti-windup ``I += Ts Ki e`` unless saturated and
-  pushing further;
+  command clamped to the thrust limit, conditional-integration anti-windup ``I += Ts Ki e`` unless saturated
+  and pushing further;
 * thruster: saturation only (no lag, no rate limit: the defaults).
 """
 
@@ -18,8 +18,11 @@ import math
 
 
 def model(s, tau_u, tau_q, tau_r, c):
-    """d(state)/dt of the 5-DOF model (paper-notes section 1); ``c`` holds m11.., damping magnitudes, GM_L*B."""
-    x, y, z, theta, psi, u, v, w, q, r = s
+    """d(state)/dt of the 5-DOF model (paper-notes section 1).
+
+    ``c`` holds m11..m66, the damping magnitudes and GM_L*B (see :func:`coefficients`).
+    """
+    _x, _y, _z, theta, psi, u, v, w, q, r = s
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     m11, m22, m33, m55, m66 = c["m11"], c["m22"], c["m33"], c["m55"], c["m66"]
@@ -48,9 +51,7 @@ def rk4(s, h, tau_u, tau_q, tau_r, c):
     k2 = model([si + 0.5 * h * ki for si, ki in zip(s, k1, strict=True)], tau_u, tau_q, tau_r, c)
     k3 = model([si + 0.5 * h * ki for si, ki in zip(s, k2, strict=True)], tau_u, tau_q, tau_r, c)
     k4 = model([si + h * ki for si, ki in zip(s, k3, strict=True)], tau_u, tau_q, tau_r, c)
-    return [
-        si + h / 6.0 * (a + 2.0 * b + 2.0 * cc + d) for si, a, b, cc, d in zip(s, k1, k2, k3, k4, strict=True)
-    ]
+    return [si + h / 6.0 * (a + 2.0 * b + 2.0 * cc + d) for si, a, b, cc, d in zip(s, k1, k2, k3, k4, strict=True)]
 
 
 class PID:
@@ -104,9 +105,7 @@ def simulate_speed_pid(c, x0, u_ref, ts, n_sub, kp, ki, kd, tf, tau_u_max):
         out.append(s)
         cmd = pid.command(ref - s[5], ts)
         tu = min(max(cmd, -tau_u_max), tau_u_max)
-        act_u = act_u + (
-            tu - act_u
-        )  # the thruster moves to the saturated command (kept in the kernel's form)
+        act_u = act_u + (tu - act_u)  # the thruster moves to the saturated command (kept in the kernel's form)
         pid.update(tu, ts)
         for _ in range(n_sub):
             s = rk4(s, h, act_u, 0.0, 0.0, c)

@@ -12,7 +12,7 @@ _ROOT = str(Path(__file__).resolve().parent.parent)
 if _ROOT not in sys.path:
     sys.path.insert(0, _ROOT)
 
-from auvtrack.sim.kernel import rk4_step
+from auvtrack.sim.kernel import rk4_step  # noqa: E402
 
 
 def rk4_integrate(s0, tau, p, h, n_steps, record=False):

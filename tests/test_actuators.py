@@ -66,7 +66,7 @@ def test_plane_speed_squared_map():
 
 def test_rate_limits_one_sample():
     cfg = ActuatorConfig(tau_u_rate=100.0, plane_rate_deg=10.0, tau_r_rate=200.0)
-    out, act, ach = step(cfg, 600.0, 1000.0, -900.0)
+    _, act, ach = step(cfg, 600.0, 1000.0, -900.0)
     assert act[0] == pytest.approx(100.0 * TS)  # moved exactly rate * Ts toward the command
     assert act[1] == pytest.approx(math.radians(10.0) * TS)
     assert act[2] == pytest.approx(-200.0 * TS)

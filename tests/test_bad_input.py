@@ -7,7 +7,6 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
-from pydantic import ValidationError
 
 import auvtrack
 from auvtrack.errors import ConfigError
@@ -46,6 +45,13 @@ def test_missing_vehicle_value():
     assert "vehicle.m" in msg and "missing" in msg
 
 
+def test_missing_value_message_shows_no_bogus_value():
+    data = dict(BASE)
+    del data["m"]
+    msg = _message(lambda: make_vehicle(data))
+    assert "(got" not in msg
+
+
 def test_unknown_vehicle_key():
     msg = _message(lambda: make_vehicle({**BASE, "X_udott": -3.0}))
     assert "vehicle.X_udott" in msg and "unknown key" in msg and "-3.0" in msg
@@ -72,12 +78,6 @@ def test_bad_added_mass_scale(k):
     assert "added_mass_scale" in msg and repr(k) in msg
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValidationError,
-    reason="BUG: ActuatorConfig(...) raises a raw pydantic ValidationError, not ConfigError "
-    "(model/actuators.py ActuatorConfig has no from_pydantic conversion)",
-)
 def test_bad_actuator_limit():
     msg = _message(lambda: ActuatorConfig(tau_u_max=-1))
     assert "tau_u_max" in msg and "-1" in msg
@@ -146,11 +146,6 @@ def test_invalid_toml(tmp_path):
     assert str(f) in msg and "TOML" in msg
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: load_scenario accepts an invalid [vehicle] table; the error only appears later in "
-    "scenario_runs (scenarios/schema.py VehicleSpec has extra='allow' and no validation of build())",
-)
 @pytest.mark.parametrize(("key", "value"), [("vehicle.wings", 2.0), ("vehicle.X_u", 70.0)])
 def test_bad_vehicle_in_scenario_fails_at_load(key, value):
     msg = _message(lambda: load_scenario("paper/speed", {key: value}))

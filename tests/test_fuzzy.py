@@ -1,4 +1,4 @@
-"""Tests of auvtrack.fuzzy: membership functions, variables, systems, Table 1, the FLC table, banks, tables."""
+"""Tests of auvtrack.fuzzy: membership functions, variables, systems, Table 1, the FLC table, banks."""
 
 from __future__ import annotations
 
@@ -72,7 +72,8 @@ def _parse_paper(text: str) -> list[list[str]]:
     return [r[1:] for r in rows]
 
 
-# ---------------------------------------------------------------------------------------------------- membership
+# ----------------------------------------------------------------------------------------------------
+# membership
 ALL_MFS = [
     Triangle(-1.0, 0.5, 2.0),
     Triangle(0.0, 0.0, 1.0),
@@ -152,7 +153,8 @@ def test_mf_dict_round_trip():
         fuzzy.mf_from_dict({"type": "gaussian", "params": {"c": 0.0}})
 
 
-# ------------------------------------------------------------------------------------------------------ variables
+# ------------------------------------------------------------------------------------------------------
+# variables
 def test_seven_terms_defaults():
     v = seven_terms("e")
     assert v.term_names == TERMS
@@ -194,7 +196,8 @@ def test_memberships_clamp():
     assert v.memberships(np.zeros((2, 3))).shape == (7, 2, 3)
 
 
-# -------------------------------------------------------------------------------------------------------- Table 1
+# --------------------------------------------------------------------------------------------------------
+# Table 1
 def test_table1_matches_paper_cell_by_cell():
     for system, text in zip(table1(), (PAPER_DKP, PAPER_DKI, PAPER_DKD), strict=True):
         paper = _parse_paper(text)
@@ -241,7 +244,10 @@ def test_hand_derived_table1_dkp():
     xs = [-2, -1.75, -0.75, -0.25, 0.25, 1]
     assert _centroid_pl(xs, [0, 0.25, 0.25, 0.75, 0.75, 0]) == pytest.approx(-11 / 38, abs=1e-15)
     fired = kp.firing(0.25, 0.0)
-    assert [(r["e_term"], r["ec_term"], r["out_term"]) for r in fired[:2]] == [("Z", "Z", "Z"), ("PS", "Z", "NS")]
+    assert [(r["e_term"], r["ec_term"], r["out_term"]) for r in fired[:2]] == [
+        ("Z", "Z", "Z"),
+        ("PS", "Z", "NS"),
+    ]
     assert fired[0]["strength"] == 0.75 and fired[1]["strength"] == 0.25
     assert all(r["strength"] < 1e-9 for r in fired[2:])
     assert sum(r["weight"] for r in fired) == pytest.approx(1.0)
@@ -251,8 +257,10 @@ def test_hand_derived_flc():
     """FLC at (0.5, 0): Z,Z -> Z and PS,Z -> PS both fire 0.5; output terms spaced 1/3 on (-1, 1).
 
     Aggregate: 0 at -1/3, 0.5 on [-1/6, 1/2], 0 at 2/3: symmetric about 1/6, so the centroid is 1/6.
-    Area A = 5/12, moment M = A / 6. Gaussian tail: PB(e = 0.5) = exp(-(2.5 h)^2 / (2 sigma^2)) = 2^-25 exactly
-    (sigma = h / (2 sqrt(2 ln 2))), rule (PB, Z) -> PB clips the PB output Gaussian at w = 2^-25, which is >= w
+    Area A = 5/12, moment M = A / 6. Gaussian tail: PB(e = 0.5) = exp(-(2.5 h)^2 / (2 sigma^2)) = 2^-25
+    exactly
+    (sigma = h / (2 sqrt(2 ln 2))), rule (PB, Z) -> PB clips the PB output Gaussian at w = 2^-25, which is >=
+    w
     for u >= 1/6 and adds w on (2/3, 1] (area w/3, moment 5w/18). Other tails are <= 2^-36.
     At (-3, 3) the fired rules are symmetric about u = 0, so the output is 0.
     """
@@ -285,7 +293,8 @@ def test_flc_table_is_macvicar_whelan():
     assert u.output_range == (-1.0, 1.0)
 
 
-# ---------------------------------------------------------------------------------------------- centroid accuracy
+# ---------------------------------------------------------------------------------------------- centroid
+# accuracy
 def test_centroid_grid_error_bound_and_order():
     """Stated bound (system module doc): the default 201-point grid is within 1e-3 (abs) of a 20001-point
     reference for the Table-1 systems; the error is second order (about 4x smaller per halving of h)."""
@@ -301,7 +310,8 @@ def test_centroid_grid_error_bound_and_order():
     assert errs[101] / errs[201] > 3.0 and errs[201] / errs[401] > 3.0
 
 
-# ------------------------------------------------------------------------------------------------------- evaluate
+# -------------------------------------------------------------------------------------------------------
+# evaluate
 def test_evaluate_shapes_and_scalars():
     kp = table1()[0]
     assert isinstance(kp.evaluate(0.1, 0.2), float)
@@ -340,7 +350,8 @@ def test_kernel_entry_points_agree():
             assert fuzzy_eval(bank, s, e, ec, True) == eval_table(bank, s, e, ec)
 
 
-# ---------------------------------------------------------------------------------------------------- coverage
+# ----------------------------------------------------------------------------------------------------
+# coverage
 def test_sparse_rule_base_rejected_naming_region():
     e, ec, out = seven_terms("e"), seven_terms("ec"), seven_terms("u")
     with pytest.raises(ConfigError) as exc:
@@ -399,7 +410,8 @@ def test_triples_and_table_give_the_same_system():
     assert a.to_dict() == b.to_dict()
 
 
-# ------------------------------------------------------------------------------------------------- serialisation
+# -------------------------------------------------------------------------------------------------
+# serialisation
 @pytest.mark.parametrize("system", [*table1(), standard_flc(defuzzifier="height")], ids=lambda s: s.name)
 def test_dict_round_trip(system):
     d = system.to_dict()
@@ -411,8 +423,11 @@ def test_dict_round_trip(system):
     e, ec = rng.uniform(-3, 3, (2, 500))
     np.testing.assert_array_equal(back.evaluate(e, ec), system.evaluate(e, ec))
     assert d["operators"] == {"and": "min", "implication": "min", "aggregation": "max"}
-    assert d["inputs"][0]["terms"][0] == {"name": "NB", "type": "gaussian",
-                                          "params": {"c": -3.0, "sigma": d["inputs"][0]["terms"][0]["params"]["sigma"]}}
+    assert d["inputs"][0]["terms"][0] == {
+        "name": "NB",
+        "type": "gaussian",
+        "params": {"c": -3.0, "sigma": d["inputs"][0]["terms"][0]["params"]["sigma"]},
+    }
 
 
 def test_from_dict_rejects_bad_input():
@@ -427,7 +442,8 @@ def test_from_dict_rejects_bad_input():
     assert exc.value.field.startswith("inputs[0].terms.NM")
 
 
-# ------------------------------------------------------------------------------------------------- bank / tables
+# ------------------------------------------------------------------------------------------------- bank /
+# tables
 def test_compile_bank_layout():
     systems = [*table1(), standard_flc()]
     bank = compile_bank(systems, table_size=13)

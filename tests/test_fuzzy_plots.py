@@ -49,7 +49,7 @@ def test_plot_control_surfaces(kind, tmp_path):
         # the contour levels span the evaluated surface
         ee, cc = np.meshgrid(np.linspace(-3, 3, 21), np.linspace(-3, 3, 21), indexing="ij")
         z = systems[1].evaluate(ee, cc)
-        cs = [c for c in panels[1].get_children() if hasattr(c, "levels")][0]
+        cs = next(c for c in panels[1].get_children() if hasattr(c, "levels"))
         assert cs.levels[0] <= z.min() and cs.levels[-1] >= z.max()
         assert cs.levels[-1] - cs.levels[0] < 1.2 * (z.max() - z.min())
     fig.savefig(tmp_path / "s.png")

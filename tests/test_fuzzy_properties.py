@@ -38,7 +38,7 @@ def test_clamping_beyond_universe(s, big, ec):
 @settings(max_examples=300, deadline=None)
 @given(inside, inside)
 def test_flc_is_odd(e, ec):
-    """The MacVicar-Whelan table is antisymmetric and the default MFs and grid are symmetric: f(-x) = -f(x)."""
+    """The MacVicar-Whelan table is antisymmetric, the default MFs and grid symmetric: f(-x) = -f(x)."""
     assert abs(FLC.evaluate(-e, -ec) + FLC.evaluate(e, ec)) < 1e-12
     assert abs(FLC_H.evaluate(-e, -ec) + FLC_H.evaluate(e, ec)) < 1e-12
 
@@ -46,7 +46,7 @@ def test_flc_is_odd(e, ec):
 @settings(max_examples=200, deadline=None)
 @given(system, inside, inside)
 def test_firing_weights_partition(s, e, ec):
-    """The normalised rule weights of ``firing`` sum to 1 and the strongest rule is the product of the top terms."""
+    """The normalised rule weights of ``firing`` sum to 1; the strongest rule pairs the top terms."""
     rows = s.firing(e, ec)
     assert abs(sum(r["weight"] for r in rows) - 1.0) < 1e-12
     me = s.inputs[0].memberships(e)
@@ -58,9 +58,8 @@ def test_firing_weights_partition(s, e, ec):
 
 @settings(max_examples=100, deadline=None)
 @given(st.lists(st.floats(-3, 3), min_size=1, max_size=20), st.lists(st.floats(-3, 3), min_size=1, max_size=20))
-def test_table_error_bounded_by_exact_spread(es, ecs):
-    """The table path interpolates exact node values: it lies within the output universe and within the reported
-    error of the exact path."""
+def test_table_path_inside_universe(es, ecs):
+    """The table path interpolates exact node values, so it stays inside the output universe (any shape)."""
     for s in (KP, FLC):
         e = np.array(es)[:, None]
         ec = np.array(ecs)[None, :]
@@ -75,7 +74,9 @@ def test_table_error_bounded_by_exact_spread(es, ecs):
 def test_scaling_universes_scales_flc(scale, e, ec):
     """Scaling input universes by s is the same as dividing the inputs by s (centres and widths scale)."""
     sc = FuzzySystem(
-        seven_terms("e", (-3 * scale, 3 * scale)), seven_terms("ec", (-3 * scale, 3 * scale)), FLC.output,
+        seven_terms("e", (-3 * scale, 3 * scale)),
+        seven_terms("ec", (-3 * scale, 3 * scale)),
+        FLC.output,
         table=[" ".join(r) for r in FLC.rule_table()],
     )
     assert abs(sc.evaluate(e * scale, ec * scale) - FLC.evaluate(e, ec)) < 1e-9

@@ -1,14 +1,19 @@
 """Parity of the Table-1 systems with scikit-fuzzy's Mamdani centroid (test-only dependency).
 
 Discretisation: scikit-fuzzy works on discrete universe arrays. Every universe (e, ec, output) is
-``np.linspace(-3, 3, 2401)`` (spacing 0.0025), so that every term centre and triangle foot (the integers -3..3)
-is a node: the antecedent degrees that skfuzzy interpolates from the sampled MFs are then exact for the triangles
-and within ~1e-7 for the Gaussians. Our systems use ``resolution=2401``: the same output grid. The only remaining
-differences are our trapezoidal centroid vs skfuzzy's per-segment piecewise-linear centroid (O(h^2) ~ 1e-6) and
+``np.linspace(-3, 3, 2401)`` (spacing 0.0025), so that every term centre and triangle foot (the integers
+-3..3)
+is a node: the antecedent degrees that skfuzzy interpolates from the sampled MFs are then exact for the
+triangles
+and within ~1e-7 for the Gaussians. Our systems use ``resolution=2401``: the same output grid. The only
+remaining
+differences are our trapezoidal centroid vs skfuzzy's per-segment piecewise-linear centroid (O(h^2) ~ 1e-6)
+and
 our FIRING_EPS = 1e-12 cut of Gaussian tails (< 1e-11). The MFs on the skfuzzy side are built with
 ``skfuzzy.membership.gaussmf`` / ``trimf`` from the parameters of our variables.
 
-Speed: ``ControlSystemSimulation.compute()`` takes ~10-40 ms, so 150 points per system go through it (one reused
+Speed: ``ControlSystemSimulation.compute()`` takes ~10-40 ms, so 150 points per system go through it (one
+reused
 simulation per system); the other 350 use skfuzzy's lower-level building blocks (``interp_membership`` for the
 antecedents, ``np.fmin``/``np.fmax`` aggregation, ``skfuzzy.defuzz(..., "centroid")``).
 """

@@ -56,7 +56,8 @@ def test_rk4_order_coupled_motion():
 
 def test_rk4_order_closed_form_surge():
     # Linear damping only (quadratic coefficients 0): m11 u' = -a u + tau, a = 70, m11 = 215, and v=w=q=r=0
-    # stay 0. Closed form: u(t) = U + (u0 - U) e^{-a t / m11}, U = tau/a, x(t) = U t + (u0 - U) m11/a (1 - e^{-a t/m11}).
+    # stay 0. Closed form, with U = tau/a and lam = a/m11:
+    # u(t) = U + (u0 - U) e^{-lam t},  x(t) = U t + (u0 - U) (1 - e^{-lam t}) / lam.
     base = paper_auv().model_dump()
     p = make_vehicle({**base, "X_uu": 0.0, "Y_vv": 0.0, "Z_ww": 0.0, "M_qq": 0.0, "N_rr": 0.0})
     a, m11, tau_u, u0, T = 70.0, 215.0, 350.0, 0.5, 10.0

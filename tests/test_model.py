@@ -82,7 +82,7 @@ def test_generic_state_all_couplings():
 
 
 def test_damping_uses_magnitude_when_reversing():
-    # u = -1.5 at rest otherwise: d11 = 70 + 100*|-1.5| = 220, u' = -d11 u / m11 = +220*1.5/215 (opposes motion)
+    # u = -1.5, all else 0: d11 = 70 + 100*|-1.5| = 220, u' = -d11 u / m11 = +220*1.5/215 (opposes motion)
     s = np.zeros(10)
     s[5] = -1.5
     assert derivatives(s, [0, 0, 0], paper_auv())[5] == pytest.approx(220 * 1.5 / 215, rel=1e-15)
@@ -125,9 +125,7 @@ def test_shape_handling():
     # a list of VehicleParams, one per row
     vehicles = [p, p2, p, p2, p2]
     b = derivatives(states, tau, vehicles)
-    assert np.array_equal(
-        b, np.stack([derivatives(s, tau, v) for s, v in zip(states, vehicles, strict=True)])
-    )
+    assert np.array_equal(b, np.stack([derivatives(s, tau, v) for s, v in zip(states, vehicles, strict=True)]))
     assert not np.array_equal(b[1], derivatives(states[1], tau, p))  # the second vehicle really is used
     # packed arrays, (N_PARAMS,) and (N, N_PARAMS)
     assert np.array_equal(derivatives(states, tau, p.pack()), derivatives(states, tau, p))
@@ -184,9 +182,9 @@ def central_jacobian(state, tau, params, h):
 def numeric_jacobian(state, tau, params, h=1e-5):
     """Central differences with one Richardson step, 2 D(h/2) - D(h).
 
-    At a velocity of exactly zero the quadratic damping (a + b|x|) x has a kink in its second derivative and the
-    central difference is a + b h (first-order error b h, not h^2); the extrapolation removes that term exactly
-    and keeps the O(h^2) error elsewhere.
+    At a velocity of exactly zero the quadratic damping (a + b|x|) x has a kink in its second derivative
+    and the central difference is a + b h (first-order error b h, not h^2); the extrapolation removes that
+    term exactly and keeps the O(h^2) error elsewhere.
     """
     A1, B1 = central_jacobian(state, tau, params, h)
     A2, B2 = central_jacobian(state, tau, params, h / 2)

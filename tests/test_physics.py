@@ -4,8 +4,9 @@ Energy. With nu = (u, v, w, q, r), M = diag(m11, m22, m33, m55, m66) and tau = 0
 
     d/dt (1/2 nu^T M nu) = nu^T (C(nu) nu) - nu^T D(nu) nu - GM_L B sin(theta) q,
 
-and the Coriolis part vanishes identically: u (m22 v r - m33 w q) - v m11 u r + w m11 u q + q (m33 - m11) u w
-+ r (m11 - m22) u v = 0. The restoring moment is potential (V = GM_L B (1 - cos theta), dV/dt = GM_L B sin(theta) q),
+and the Coriolis part vanishes identically: u (m22 v r - m33 w q) - v m11 u r + w m11 u q
++ q (m33 - m11) u w + r (m11 - m22) u v = 0. The restoring moment is potential
+(V = GM_L B (1 - cos theta), dV/dt = GM_L B sin(theta) q),
 so what never increases is the total mechanical energy E = 1/2 nu^T M nu + V, with dE/dt = -nu^T D nu <= 0.
 The kinetic energy alone can increase (a pitched vehicle at rest starts to swing back), which is checked too;
 with the restoring term removed (GM_L B = 0 in the packed vector) the kinetic energy alone never increases.
@@ -95,7 +96,8 @@ def test_constant_thrust_settles_at_closed_form_speed(tau_u):
 @pytest.mark.parametrize("tau_q", [20.0, -50.0])
 def test_constant_pitch_moment_settles_at_closed_form_angle(tau_q):
     # u = 0: 160 q' = -(50 + 100|q|) q - 72.52 sin(theta) + tau_q, equilibrium 72.52 sin(theta*) = tau_q.
-    # Linearised: 160 s^2 + 50 s + 72.52 cos(theta*), decay rate 50/320 = 0.156 1/s: 250 s is 39 time constants
+    # Linearised: 160 s^2 + 50 s + 72.52 cos(theta*), decay rate 50/320 = 0.156 1/s:
+    # 250 s is 39 time constants
     theta_star = math.asin(tau_q / K)
     s = rk4_integrate(np.zeros(10), (0.0, tau_q, 0.0), paper_auv().pack(), 0.05, 5000)
     assert s[3] == pytest.approx(theta_star, abs=1e-9)

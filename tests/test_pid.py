@@ -1,4 +1,4 @@
-"""The compiled PID law (``loop_command`` + ``loop_update``) against closed forms, anti-windup, and the kernel.
+"""The compiled PID law (``loop_command`` + ``loop_update``): closed forms, anti-windup, and the kernel.
 
 Plant: m y' + d y = u, integrated exactly over each sample with the command held (ZOH):
 y_{k+1} = a y_k + (1 - a) u_k / d, a = exp(-d Ts / m).
@@ -128,7 +128,7 @@ def test_anti_windup_cuts_overshoot():
 
 def test_kernel_speed_loop_integral_action_and_thrust_limit():
     # The shipped plateaus (50 s) are shorter than the PI loop's slow mode needs for 1e-3 (linearised at
-    # u = 2: 215 s^2 + 570 s + 20, slow pole -0.036 1/s, 28 s): stretch them to 300 s for the steady-state check.
+    # u = 2: 215 s^2 + 570 s + 20, slow pole -0.036 1/s, 28 s): stretch them to 300 s for the steady state.
     times = [0.0, 300.0, 600.0, 900.0]
     values = [1.0, 2.0, 1.5, 0.5]
     res = auvtrack.simulate(

@@ -1,4 +1,4 @@
-"""The benchmark's pure-Python loop reproduces the kernel's speed-PID trajectory (so timings compare like with like)."""
+"""The benchmark's pure-Python loop reproduces the kernel's speed-PID trajectory (a like-for-like timing)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from auvtrack.sim.runner import pack_runs, run_packed
 def test_pure_python_matches_kernel_speed_pid():
     sc = load_scenario("paper/speed")  # 200 s, four set-point steps (1, 2, 1.5, 0.5 m/s)
     spec = scenario_runs(sc, ["PID"])[0]
-    _, rec_s, rec_g, _, _ = run_packed(pack_runs([spec]), sc.simulation, record=True)
+    _, rec_s, _, _, _ = run_packed(pack_runs([spec]), sc.simulation, record=True)
     py = pure_python_states(spec, sc.simulation)
     assert py.shape == rec_s[0].shape == (4000, 10)
     np.testing.assert_allclose(py, rec_s[0], atol=1e-9, rtol=0)

@@ -1,4 +1,4 @@
-"""Labelled results: columns, units, file round-trips, and exact repeatability (batch == single, run == rerun)."""
+"""Labelled results: columns, units, file round-trips, exact repeatability (batch == single, run == rerun)."""
 
 from __future__ import annotations
 
@@ -104,3 +104,13 @@ def test_same_scenario_twice_identical():
         assert np.array_equal(ra.states, rb.states)
         assert np.array_equal(ra.signals, rb.signals)
         assert np.array_equal(ra.time, rb.time)
+
+
+def test_summary_saturation_fraction():
+    # u_ref = 3 m/s needs (70 + 300) * 3 = 1110 N > 700 N: the thrust sits at its limit most of the run
+    res = auvtrack.simulate(
+        "paper/speed", "PID", overrides={"reference.speed.values": [3.0] * 4, "simulation.duration": 100.0}
+    )
+    at_limit = float(np.mean(np.abs(res["tau_u"]) >= 700.0))
+    assert at_limit > 0.5
+    assert res.summary["saturated_tau_u"] == pytest.approx(at_limit, abs=0.01)

@@ -29,9 +29,9 @@ def _fail(message: str, code: int = 2) -> None:
 
 
 def _console():
-    from rich.console import Console
-
     import shutil
+
+    from rich.console import Console
 
     width = shutil.get_terminal_size((120, 40)).columns
     return Console(stderr=False, width=max(width, 110))

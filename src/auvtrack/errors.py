@@ -37,6 +37,14 @@ def from_pydantic(exc: Exception, prefix: str = "") -> ConfigError:
     errors = exc.errors()  # type: ignore[attr-defined]
     first = errors[0]
     loc = ".".join(str(p) for p in first.get("loc", ()))
+    inner = (first.get("ctx") or {}).get("error")
+    if isinstance(inner, ConfigError):  # raised by a nested config or validator that named its own field
+        outer = ".".join(p for p in (prefix, loc) if p)
+        last = outer.rsplit(".", 1)[-1]
+        field = inner.field if (not outer or inner.field.startswith(f"{last}.")) else f"{outer}.{inner.field}"
+        if outer and inner.field.startswith(f"{last}.") and outer != last:
+            field = f"{outer.rsplit('.', 1)[0]}.{inner.field}"
+        return ConfigError(field, inner.value, inner.reason)
     field = f"{prefix}.{loc}" if prefix and loc else (prefix or loc or "scenario")
     msg = first.get("msg", "invalid value")
     msg = msg.removeprefix("Value error, ")
@@ -45,6 +53,6 @@ def from_pydantic(exc: Exception, prefix: str = "") -> ConfigError:
     if first.get("type") == "missing":
         msg = "required value is missing"
     extra = f" ({len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
-    value = None if not loc else first.get("input")
+    value = None if not loc or first.get("type") == "missing" else first.get("input")
     err = ConfigError(field, value, msg + extra)
     return err

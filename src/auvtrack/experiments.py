@@ -97,9 +97,7 @@ def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[
     delta = result["delta"]
     if np.isfinite(delta).all():
         out["effort_tau_q"] = float(metrics.control_effort(result["tau_q"], t))
-        out["saturated_plane"] = float(
-            metrics.saturation_fraction(delta, np.radians(scenario.actuators.plane_max_deg))
-        )
+        out["saturated_plane"] = float(metrics.saturation_fraction(delta, np.radians(scenario.actuators.plane_max_deg)))
     return out
 
 

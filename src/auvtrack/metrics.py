@@ -526,10 +526,7 @@ def step_segments(t: Any, reference: Any, min_step: float = 1e-9) -> list[Step]:
             groups.append((k, k))
     starts = [float(tt[last + 1]) for _, last in groups]
     ends = [*starts[1:], float(tt[-1])]
-    return [
-        Step(starts[i], ends[i], float(r[first]), float(r[last + 1]))
-        for i, (first, last) in enumerate(groups)
-    ]
+    return [Step(starts[i], ends[i], float(r[first]), float(r[last + 1])) for i, (first, last) in enumerate(groups)]
 
 
 def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
@@ -570,9 +567,7 @@ def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | No
     return float(tw[k - 1] + frac * (tw[k] - tw[k - 1]) - t_step)
 
 
-def effective_time_constant(
-    t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None
-) -> float:
+def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Effective time constant, the normalised area between the target and the response.
 
     ``tau_eff = integral_{t_step}^{t_end} (y1 - y(t)) / (y1 - y0) dt``, by the trapezoidal rule on the window
@@ -690,9 +685,7 @@ def _steps(t: Any, y: Any, reference: Any, min_step: float, baseline: str):
     steps = step_segments(tt, reference, min_step)
     if not steps:
         raise ConfigError("reference", "constant reference", "has no step larger than min_step")
-    pairs = [
-        (s, s.y_before if baseline == "reference" else float(np.interp(s.t_start, tt, yy))) for s in steps
-    ]
+    pairs = [(s, s.y_before if baseline == "reference" else float(np.interp(s.t_start, tt, yy))) for s in steps]
     return tt, yy, pairs
 
 
@@ -708,9 +701,7 @@ def _per_step(fn, t, y, reference, min_step, baseline, **kw) -> StepValues:
     return StepValues(per, float(np.mean(per)))
 
 
-def tau63_steps(
-    t: Any, y: Any, reference: Any, *, min_step: float = 1e-9, baseline: str = "reference"
-) -> StepValues:
+def tau63_steps(t: Any, y: Any, reference: Any, *, min_step: float = 1e-9, baseline: str = "reference") -> StepValues:
     """:func:`tau63` of every step of a piecewise-constant reference (steps from :func:`step_segments`).
 
     Each step is measured on ``[t_start, t_end]`` of its segment with ``y1 = y_after`` and ``y0`` per

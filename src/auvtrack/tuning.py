@@ -5,8 +5,10 @@ performance indices" (Section 5). We make that a procedure in code, the same for
 
 * each compared loop is tuned on its own nominal experiment: ``speed`` on paper/speed, ``depth`` on paper/depth,
   ``heading`` on paper/horizontal (the single-loop cases; the 3-D, added-mass and wave cases are never used);
-* the objective is the experiment's own RMSE (the tracked error of :mod:`auvtrack.experiments`), from a
-  recording at ``OBJECTIVE_RECORD_EVERY`` samples;
+* the objective is the experiment's own RMSE (the tracked error of :mod:`auvtrack.experiments`) times
+  ``1 + S``, where S is the mean slew rate of the loop's actuator (total variation per second) divided by its
+  limit. Without that factor the search rewards bang-bang chatter of the actuator (the paper tunes for IAE with
+  "reasonable" responses, not for chatter); with it a full-scale swing per second doubles the cost;
 * the search is a scrambled Sobol design of ``N_SOBOL`` points over the unit cube of the parameters (mapped to
   log-uniform ranges for scalings, uniform fractions of K0 for the gain increments), then ``N_REFINE`` Gaussian
   perturbations (sigma ``REFINE_SIGMA`` in the unit cube) around the best point: the same budget for both
@@ -42,7 +44,7 @@ SEED = 20250926  # the paper's publication date
 N_SOBOL = 128
 N_REFINE = 64
 REFINE_SIGMA = 0.05
-OBJECTIVE_RECORD_EVERY = 2
+OBJECTIVE_RECORD_EVERY = 1  # every sample, so the slew rate sees chatter
 CHUNK = 32
 
 TUNING_CASES = {"speed": "paper/speed", "depth": "paper/depth", "heading": "paper/horizontal"}
@@ -122,12 +124,23 @@ def certified(loop: str, spec: LoopSpec, scenario: Scenario) -> bool:
     return bool(report.all_stable)
 
 
-def _objective(results: Sequence[Result], scenario: Scenario) -> np.ndarray:
-    out = np.empty(len(results))
-    for i, r in enumerate(results):
-        err = tracked_error(r, scenario)
-        out[i] = math.inf if r.diverged or not np.isfinite(err).all() else float(np.sqrt(np.mean(err**2)))
-    return out
+# the actuator signal of each loop and its limit (for the slew-rate factor of the objective)
+_ACTUATOR = {"speed": "tau_u", "depth": "delta", "heading": "tau_r"}
+
+
+def _limit(loop: str, scenario: Scenario) -> float:
+    a = scenario.actuators
+    return {"speed": a.tau_u_max, "depth": math.radians(a.plane_max_deg), "heading": a.tau_r_max}[loop]
+
+
+def objective(result: Result, scenario: Scenario, loop: str) -> float:
+    """RMSE of the tracked error times (1 + mean actuator slew rate / limit); inf if the run diverged."""
+    err = tracked_error(result, scenario)
+    if result.diverged or not np.isfinite(err).all():
+        return math.inf
+    u = result[_ACTUATOR[loop]]
+    slew = float(np.sum(np.abs(np.diff(u)))) / (result.time[-1] - result.time[0]) / _limit(loop, scenario)
+    return float(np.sqrt(np.mean(err**2))) * (1.0 + slew)
 
 
 def evaluate(family: str, loop: str, specs: Sequence[LoopSpec], scenario: Scenario) -> np.ndarray:
@@ -142,7 +155,7 @@ def evaluate(family: str, loop: str, specs: Sequence[LoopSpec], scenario: Scenar
             replace(base_run, label=f"{family}-{i}", autopilot=base_run.autopilot.model_copy(update={loop: specs[i]}))
             for i in idx
         ]
-        values[idx] = _objective(run_batch_specs(runs, sim), scenario)
+        values[idx] = [objective(r, scenario, loop) for r in run_batch_specs(runs, sim)]
     return values
 
 
@@ -153,8 +166,8 @@ class TuneResult:
     family: str
     loop: str
     spec: LoopSpec
-    rmse: float
-    baseline_rmse: float
+    cost: float
+    baseline_cost: float
     evaluations: int
     rejected: int
 
@@ -193,8 +206,8 @@ def tune_loop(
         family=family,
         loop=loop,
         spec=all_specs[best],
-        rmse=float(all_values[best]),
-        baseline_rmse=float(baseline),
+        cost=float(all_values[best]),
+        baseline_cost=float(baseline),
         evaluations=len(all_specs),
         rejected=int(np.sum(~np.isfinite(all_values))),
     )
@@ -234,7 +247,7 @@ def tuned_section(results: Sequence[TuneResult]) -> str:
     for r in results:
         lines.append("")
         lines.append(
-            f"# {r.family} {r.loop}: tuning RMSE {r.rmse:.6g} (PID baseline {r.baseline_rmse:.6g}); "
+            f"# {r.family} {r.loop}: tuning cost {r.cost:.6g} (PID baseline {r.baseline_cost:.6g}); "
             f"{r.evaluations} candidates, {r.rejected} rejected"
         )
         lines.append(f"[controllers.{r.family}.{r.loop}]")

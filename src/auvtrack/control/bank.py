@@ -8,8 +8,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 from auvtrack.control.spec import FZ_DKD, FZ_DKI, FZ_DKP, FZ_FLC
-
-DEFAULT_TABLE_SIZE = 201
+from auvtrack.fuzzy.bank import DEFAULT_TABLE_SIZE
 
 
 @lru_cache(maxsize=4)

@@ -69,6 +69,8 @@ def require_stable(autopilot: Autopilot, params: VehicleParams, *, speed: float,
             bad = report.vertices[~report.stable]
             vertex = tuple(round(float(v), 6) for v in (bad[0] if len(bad) else report.vertices[0]))
             raise ConfigError(
-                f"{where}.{loop}", vertex, "gains outside the stable set: this (kp, ki, kd) vertex of the reachable "
-                "gains gives an unstable linearised loop (see `auvtrack certify`)"
+                f"{where}.{loop}",
+                vertex,
+                "gains outside the stable set: this (kp, ki, kd) vertex of the reachable "
+                "gains gives an unstable linearised loop (see `auvtrack certify`)",
             )

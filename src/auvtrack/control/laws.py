@@ -109,7 +109,7 @@ def loop_command(cp, cs, bank, e, y, ts):
             v = cs[S_UPREV] + ts * v
         cs[S_KP], cs[S_KI], cs[S_KD] = 0.0, 0.0, 0.0
     else:
-        kp, ki, kd = scheduled_gains(cp, cs, bank, e, ec)
+        kp, _, kd = scheduled_gains(cp, cs, bank, e, ec)
         rate = -cs[S_DY] if cp[C_DMEAS] != 0.0 else ec
         v = kp * e + cs[S_I] + kd * rate
     cs[S_V] = v

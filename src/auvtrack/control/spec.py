@@ -16,8 +16,9 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
+from auvtrack.config import Config
 from auvtrack.control.laws import (
     AW_BACK_CALCULATION,
     AW_CONDITIONAL,
@@ -65,24 +66,22 @@ AW_CODES = {"none": AW_NONE, "conditional": AW_CONDITIONAL, "back_calculation": 
 FZ_DKP, FZ_DKI, FZ_DKD, FZ_FLC = 0, 1, 2, 3
 
 
-class GainBounds(BaseModel):
+class GainBounds(Config):
     """An interval of gains ``[lo, hi]`` per PID gain (the certified box the scheduler is projected into)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=True)  # +-inf bounds allowed
 
     kp: tuple[float, float] = (-math.inf, math.inf)
     ki: tuple[float, float] = (-math.inf, math.inf)
     kd: tuple[float, float] = (-math.inf, math.inf)
 
 
-class LoopSpec(BaseModel):
+class LoopSpec(Config):
     """Controller of one loop. Units of the gains follow the loop: output units per error unit (per second...).
 
     Speed: e [m/s] -> tau_u [N]; depth: e [m] -> theta_ref [rad]; pitch: e [rad] -> tau_q [N m];
     heading: e [rad] -> tau_r [N m].
     """
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     type: Literal["off", "PID", "FAPID", "FLC", "DFFL"] = Field("off", description="Controller type.")
     kp: float = Field(0.0, description="Proportional gain Kp (FAPID: the base gain Kp0).")
@@ -119,19 +118,20 @@ class LoopSpec(BaseModel):
 
     def reachable_box(self, out_edge: float = 1.0) -> GainBounds:
         """Gains a FAPID can schedule: K0 +- dK per gain, intersected with ``gain_bounds``."""
+
         def one(k0: float, dk: float, bounds: tuple[float, float]) -> tuple[float, float]:
             return max(k0 - dk, bounds[0]), min(k0 + dk, bounds[1])
 
         b = self.gain_bounds or GainBounds()
         if self.type != "FAPID":
             return GainBounds(kp=(self.kp, self.kp), ki=(self.ki, self.ki), kd=(self.kd, self.kd))
-        return GainBounds(kp=one(self.kp, self.dkp, b.kp), ki=one(self.ki, self.dki, b.ki), kd=one(self.kd, self.dkd, b.kd))
+        return GainBounds(
+            kp=one(self.kp, self.dkp, b.kp), ki=one(self.ki, self.dki, b.ki), kd=one(self.kd, self.dkd, b.kd)
+        )
 
 
-class Autopilot(BaseModel):
+class Autopilot(Config):
     """The four loops of the vehicle's autopilot."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     speed: LoopSpec = LoopSpec()
     depth: LoopSpec = LoopSpec()

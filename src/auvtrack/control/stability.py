@@ -143,9 +143,7 @@ def _plant_raw(channel: str, params: VehicleParams, speed: float) -> dict[str, f
     return {"m": inertia["m66"], "d": -params.N_r, "k": 0.0}
 
 
-def plant_coefficients(
-    channel: str, params: VehicleParams, *, speed: float = 0.0
-) -> tuple[np.ndarray, np.ndarray]:
+def plant_coefficients(channel: str, params: VehicleParams, *, speed: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of the linearised plant ``G(s)`` of one channel.
 
     Parameters
@@ -194,9 +192,7 @@ def _loop_poly_generic(channel: str, plant: dict[str, Any], kp, ki, kd, tf, one)
 def _exact_poly(channel, kp, ki, kd, params, speed, tf) -> list[Fraction]:
     raw = _plant_raw(channel, params, speed)
     fr = {key: Fraction(v) for key, v in raw.items()}
-    return _loop_poly_generic(
-        channel, fr, Fraction(kp), Fraction(ki), Fraction(kd), Fraction(tf), Fraction(1)
-    )
+    return _loop_poly_generic(channel, fr, Fraction(kp), Fraction(ki), Fraction(kd), Fraction(tf), Fraction(1))
 
 
 def _abs_poly(channel, kp, ki, kd, params, speed, tf) -> np.ndarray:
@@ -548,9 +544,7 @@ def loop_state_matrix(
     try:
         return _pid_closed_loop(ap, bp, cp, kp, ki, kd, tf)
     except _IllPosedError:
-        raise ConfigError(
-            "kd", kd, "ideal-derivative surge loop is ill-posed: m11 + Kd must be > 0"
-        ) from None
+        raise ConfigError("kd", kd, "ideal-derivative surge loop is ill-posed: m11 + Kd must be > 0") from None
 
 
 # ---------------------------------------------------------------------------------- depth cascade
@@ -685,9 +679,7 @@ def depth_cascade_poles(
     inner_derivative: str = "error",
 ) -> np.ndarray:
     """Poles [1/s] of the depth cascade: eigenvalues of :func:`depth_cascade_matrix` (complex ndarray)."""
-    a = depth_cascade_matrix(
-        outer, inner, params, speed=speed, tf=tf, heave=heave, inner_derivative=inner_derivative
-    )
+    a = depth_cascade_matrix(outer, inner, params, speed=speed, tf=tf, heave=heave, inner_derivative=inner_derivative)
     return np.linalg.eigvals(a).astype(complex)
 
 
@@ -766,9 +758,7 @@ class GainBox:
         """Intersection with another box; ConfigError if it is empty."""
         lo, hi = np.maximum(self.lo, other.lo), np.minimum(self.hi, other.hi)
         if np.any(lo > hi):
-            raise ConfigError(
-                "clamp", other.to_dict(), f"does not intersect the reachable box {self.to_dict()}"
-            )
+            raise ConfigError("clamp", other.to_dict(), f"does not intersect the reachable box {self.to_dict()}")
         return GainBox(kp=(lo[0], hi[0]), ki=(lo[1], hi[1]), kd=(lo[2], hi[2]))
 
     def to_dict(self) -> dict[str, list[float]]:
@@ -1216,9 +1206,7 @@ def common_lyapunov(
     try:
         mats, _ = _vertex_matrices(channel, box, params, speed, tf, inner, heave, inner_derivative)
     except _IllPosedError:
-        return LyapunovReport(
-            "ill_posed", False, None, 0, message="a vertex has m11 + Kd <= 0 (ill-posed loop)"
-        )
+        return LyapunovReport("ill_posed", False, None, 0, message="a vertex has m11 + Kd <= 0 (ill-posed loop)")
     unstable = [i for i, a in enumerate(mats) if not np.all(np.linalg.eigvals(a).real < 0)]
     if unstable:
         return LyapunovReport(
@@ -1441,9 +1429,7 @@ def certify(
     out: dict[str, ChannelCertificate] = {}
     for name, desc in loops.items():
         if name not in _ALL_CHANNELS:
-            raise ConfigError(
-                f"loops.{name}", name, f"unknown channel; must be one of {', '.join(_ALL_CHANNELS)}"
-            )
+            raise ConfigError(f"loops.{name}", name, f"unknown channel; must be one of {', '.join(_ALL_CHANNELS)}")
         notes: list[str] = []
         if name == "depth":
             if not isinstance(desc, Mapping) or set(desc) - {"outer", "inner"} or "outer" not in desc:

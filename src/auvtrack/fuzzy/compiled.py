@@ -125,7 +125,8 @@ def _eval_exact_core(bank, s, e, ec, work):
     """Exact output of system ``s`` at (e, ec), with ``work`` (float64, >= 3 * MAX_TERMS + G) as scratch.
 
     Rule strengths ``<= FIRING_EPS`` are treated as zero (only Gaussian tails reach them). Centroid: the
-    aggregate is built only over the union of the fired terms' supports (``out_support``), in the scratch, with
+    aggregate is built only over the union of the fired terms' supports (``out_support``), in the scratch,
+    with
     no allocation.
     """
     in_mf, n_terms, rules = bank.in_mf, bank.n_terms, bank.rules
@@ -206,7 +207,7 @@ def eval_exact(bank, s, e, ec):
     return _eval_exact_core(bank, s, e, ec, work)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def eval_table(bank, s, e, ec):
     """Bilinear interpolation of system ``s`` in its lookup table (inputs clamped into the universes)."""
     tab = bank.tables[s]
@@ -219,9 +220,8 @@ def eval_table(bank, s, e, ec):
     j = min(int(fc), n - 2)
     te = fe - i
     tc = fc - j
-    return (
-        (1.0 - te) * ((1.0 - tc) * tab[i, j] + tc * tab[i, j + 1])
-        + te * ((1.0 - tc) * tab[i + 1, j] + tc * tab[i + 1, j + 1])
+    return (1.0 - te) * ((1.0 - tc) * tab[i, j] + tc * tab[i, j + 1]) + te * (
+        (1.0 - tc) * tab[i + 1, j] + tc * tab[i + 1, j + 1]
     )
 
 

@@ -21,6 +21,7 @@ A degenerate triangle (a == b or b == c) is a vertical edge: the value at x == b
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
@@ -54,7 +55,8 @@ def _finite(owner: str, **values: float) -> None:
 
 
 def _ordered(owner: str, names: tuple[str, ...], values: tuple[float, ...], strict: bool = False) -> None:
-    for (n0, v0), (n1, v1) in zip(zip(names, values), zip(names[1:], values[1:]), strict=False):
+    pairs = list(zip(names, values, strict=True))
+    for (n0, v0), (n1, v1) in itertools.pairwise(pairs):
         if (v1 <= v0) if strict else (v1 < v0):
             op = "<" if strict else "<="
             raise ConfigError(f"{owner}.{n1}", v1, f"must satisfy {n0} {op} {n1} ({n0} = {v0!r})")
@@ -66,10 +68,13 @@ class MembershipFunction:
     Subclasses are frozen dataclasses with float fields. Common interface:
 
     * ``mf(x)`` -> membership degree(s) in [0, 1], same shape as ``x`` (float64);
-    * ``code`` (int) and ``params`` (tuple of 4 floats): the packing ``[code, *params]`` read by the compiled code;
+    * ``code`` (int) and ``params`` (tuple of 4 floats): the packing ``[code, *params]`` read by the compiled
+    code;
     * ``peak`` (float): representative value (used by the height defuzzifier and for plots);
-    * ``support`` (tuple lo, hi): the closed interval outside which the value is 0 (``-inf``/``inf`` if unbounded);
-    * ``alpha_cut(t)`` -> (lo, hi): the interval where the value is ``>= t`` (0 < t <= 1), for coverage checks.
+    * ``support`` (tuple lo, hi): the closed interval outside which the value is 0 (``-inf``/``inf`` if
+    unbounded);
+    * ``alpha_cut(t)`` -> (lo, hi): the interval where the value is ``>= t`` (0 < t <= 1), for coverage
+    checks.
     """
 
     code: ClassVar[int]
@@ -88,7 +93,7 @@ class MembershipFunction:
         return np.array([float(self.code), *self.params])
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"type": kind, "params": {name: value}}`` (JSON-able, exact round trip via :func:`mf_from_dict`)."""
+        """``{"type": kind, "params": {name: value}}`` (JSON-able; inverse: :func:`mf_from_dict`)."""
         return {"type": self.kind, "params": {f.name: float(getattr(self, f.name)) for f in fields(self)}}  # type: ignore[arg-type]
 
     def breakpoints(self) -> tuple[float, ...]:

@@ -1,17 +1,23 @@
 """Two-input, one-output Mamdani fuzzy systems with rules as data.
 
-Inference (the paper's Sections 3.2-3.3): the firing strength of rule (e is A_i and ec is B_j -> out is C_k) is
+Inference (the paper's Sections 3.2-3.3): the firing strength of rule (e is A_i and ec is B_j -> out is C_k)
+is
 ``w = min(mu_Ai(e), mu_Bj(ec))``; implication clips C_k at ``w`` (min); aggregation is the max over rules; the
 crisp output is
 
-* ``"centroid"``: ``U = int x mu(x) dx / int mu(x) dx`` over the output universe, computed with the trapezoidal
+* ``"centroid"``: ``U = int x mu(x) dx / int mu(x) dx`` over the output universe, computed with the
+trapezoidal
   rule on a uniform grid of ``resolution`` points (spacing ``h``). Error bound: with ``g(x) = (x - U) mu(x)``,
-  the trapezoidal error of ``int g`` is at most ``h^2 / 8 * TV(g')`` (Peano kernel of the trapezoidal rule, ``g'``
+  the trapezoidal error of ``int g`` is at most ``h^2 / 8 * TV(g')`` (Peano kernel of the trapezoidal rule,
+  ``g'``
   of bounded variation; each kink of the piecewise-linear aggregate contributes its slope jump), so
-  ``|U_h - U| <= h^2 TV(g') / (8 int_h mu)``: second order in ``h``. Measured for the Table-1 systems over 4000
-  random inputs against a 20001-point reference: max error 1.1e-4 (1.9e-5 of the output range) at the default
-  ``resolution = 201`` (h = 0.03), and about 4x smaller per halving of ``h`` (``tests/test_fuzzy.py``);
-* ``"height"``: ``U = sum_r w_r c_r / sum_r w_r`` over the fired rules, ``c_r`` the peak of the rule's consequent
+  ``|U_h - U| <= h^2 TV(g') / (8 int_h mu)``: second order in ``h``. Measured for the Table-1 systems over
+  4000
+  random inputs against a 20001-point reference: max error 7.1e-4 (1.2e-4 of the output range) at the default
+  ``resolution = 201`` (h = 0.03), 3.1e-3 at 101, 1.8e-4 at 401: about 4x smaller per halving of ``h``
+  (``tests/test_fuzzy.py::test_centroid_grid_error_bound_and_order``);
+* ``"height"``: ``U = sum_r w_r c_r / sum_r w_r`` over the fired rules, ``c_r`` the peak of the rule's
+consequent
   term: the weighted-average form of the paper's Section 3.4 gain formula.
 
 Inputs outside a universe are clamped to its edges. Every evaluation goes through the compiled bank functions
@@ -19,8 +25,10 @@ Inputs outside a universe are clamped to its edges. Every evaluation goes throug
 inference exists once, shared with the closed-loop kernel.
 
 Coverage: a rule base that leaves part of the input box with no rule firing (strength below ``min_firing``) is
-rejected when the system is built. The check is exact, not sampled: every membership function here is unimodal,
-so the set where rule (i, j) fires with strength ``>= t`` is the rectangle ``cut_t(A_i) x cut_t(B_j)`` of the two
+rejected when the system is built. The check is exact, not sampled: every membership function here is
+unimodal,
+so the set where rule (i, j) fires with strength ``>= t`` is the rectangle ``cut_t(A_i) x cut_t(B_j)`` of the
+two
 alpha-cut intervals; the union of the rectangles covers the box iff it contains every point of the grid formed
 by all rectangle edges, the universe edges and the midpoints between consecutive edges (each open cell of that
 grid lies entirely inside or outside each rectangle).
@@ -70,13 +78,15 @@ class FuzzySystem:
         The rule base as a list of triples of term names. Give exactly one of ``rules`` and ``table``.
     table : sequence of rows, optional
         The rule base as a table: row i for e-term i, column j for ec-term j (in term order); each row a
-        whitespace-separated string (``"PB PB PM PM PS Z Z"``) or a sequence of names; ``None``/``"-"`` for no rule.
+        whitespace-separated string (``"PB PB PM PM PS Z Z"``) or a sequence of names; ``None``/``"-"`` for
+        no rule.
     defuzzifier : {"centroid", "height"}
         See the module doc.
     resolution : int
         Points of the uniform output grid (>= 3), used by the centroid (and by ``plot``/``firing`` displays).
     min_firing : float
-        Coverage threshold in (0, 1]: the constructor raises ConfigError if some input point fires no rule with
+        Coverage threshold in (0, 1]: the constructor raises ConfigError if some input point fires no rule
+        with
         at least this strength.
     name : str
         Display name (e.g. ``"dKp"``).
@@ -84,7 +94,8 @@ class FuzzySystem:
     Raises
     ------
     ConfigError
-        Unknown term names, duplicate or conflicting rules, a table of the wrong shape, an uncovered input region
+        Unknown term names, duplicate or conflicting rules, a table of the wrong shape, an uncovered input
+        region
         (the message names it), an unknown defuzzifier or a bad resolution.
     """
 
@@ -128,7 +139,8 @@ class FuzzySystem:
         self._bank: FuzzyBank | None = None
         self._tables: dict[int, FuzzyBank] = {}
 
-    # -- construction helpers ---------------------------------------------------------------------------------
+    # -- construction helpers
+    # ---------------------------------------------------------------------------------
     def _rules_from_triples(self, rules: Any) -> tuple[tuple[str, str, str], ...]:
         seen: dict[tuple[str, str], str] = {}
         for n, r in enumerate(rules):
@@ -158,11 +170,12 @@ class FuzzySystem:
         return self._rules_from_triples(triples)
 
     def _check_output_grid(self) -> None:
-        grid, mu, support = self.output_samples()
+        _, _, support = self.output_samples()
         for k, name in enumerate(self._out.term_names):
             if support[k, 1] <= support[k, 0]:
                 raise ConfigError(
-                    f"{self._out.name}.terms.{name}", self._out.terms[name].to_dict(),
+                    f"{self._out.name}.terms.{name}",
+                    self._out.terms[name].to_dict(),
                     f"is zero on every point of the {self._resolution}-point output grid: raise resolution",
                 )
 
@@ -203,11 +216,13 @@ class FuzzySystem:
         raise ConfigError(
             "rules",
             f"{len(self._rules)} rules",
-            f"no rule fires (strength >= {t:g}) at e = {pe[p]:.6g}, ec = {pc[q]:.6g}; the uncovered region lies "
+            f"no rule fires (strength >= {t:g}) at e = {pe[p]:.6g}, ec = {pc[q]:.6g}; "
+            "the uncovered region lies "
             f"in e in [{e_lo:.6g}, {e_hi:.6g}], ec in [{c_lo:.6g}, {c_hi:.6g}]",
         )
 
-    # -- properties -------------------------------------------------------------------------------------------
+    # -- properties
+    # -------------------------------------------------------------------------------------------
     @property
     def name(self) -> str:
         return self._name
@@ -281,7 +296,8 @@ class FuzzySystem:
                 support[k] = nz[0], nz[-1] + 1
         return grid, mu, support
 
-    # -- evaluation -------------------------------------------------------------------------------------------
+    # -- evaluation
+    # -------------------------------------------------------------------------------------------
     @property
     def bank(self) -> FuzzyBank:
         """The one-system compiled bank used by :meth:`evaluate` (built on first use, minimal 2x2 table)."""
@@ -312,7 +328,8 @@ class FuzzySystem:
         Returns
         -------
         float or ndarray
-            Output in the output variable's units; a float if both inputs are scalars, otherwise an array of the
+            Output in the output variable's units; a float if both inputs are scalars, otherwise an array of
+            the
             broadcast shape.
         """
         ea, ca = np.broadcast_arrays(np.asarray(e, dtype=np.float64), np.asarray(ec, dtype=np.float64))
@@ -343,7 +360,8 @@ class FuzzySystem:
         Returns
         -------
         list of dict
-            One dict per fired rule (strength > ``FIRING_EPS`` = 1e-12, the compiled path's threshold), sorted by decreasing strength (ties in rule order), keys:
+            One dict per fired rule (strength > ``FIRING_EPS`` = 1e-12, the compiled path's threshold),
+            sorted by decreasing strength (ties in rule order), keys:
             ``rule`` (index into :attr:`rules`), ``e_term``, ``ec_term``, ``out_term``, ``mu_e``, ``mu_ec``,
             ``strength`` (= min(mu_e, mu_ec)) and ``weight`` (strength / sum of strengths).
         """
@@ -354,8 +372,15 @@ class FuzzySystem:
             w = float(min(me[i], mc[j]))
             if w > FIRING_EPS:
                 rows.append(
-                    {"rule": n, "e_term": a, "ec_term": b, "out_term": c,
-                     "mu_e": float(me[i]), "mu_ec": float(mc[j]), "strength": w}
+                    {
+                        "rule": n,
+                        "e_term": a,
+                        "ec_term": b,
+                        "out_term": c,
+                        "mu_e": float(me[i]),
+                        "mu_ec": float(mc[j]),
+                        "strength": w,
+                    }
                 )
         total = math.fsum(r["strength"] for r in rows)
         for r in rows:
@@ -363,7 +388,8 @@ class FuzzySystem:
         rows.sort(key=lambda r: (-r["strength"], r["rule"]))
         return rows
 
-    # -- serialisation ----------------------------------------------------------------------------------------
+    # -- serialisation
+    # ----------------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able description that round-trips exactly through :meth:`from_dict`.
 
@@ -405,7 +431,9 @@ class FuzzySystem:
         ec = LinguisticVariable.from_dict(inputs[1], "inputs[1]")
         out = LinguisticVariable.from_dict(d.get("output"), "output")  # type: ignore[arg-type]
         return cls(
-            e, ec, out,
+            e,
+            ec,
+            out,
             rules=[tuple(r) for r in d.get("rules", [])],
             defuzzifier=d.get("defuzzifier", "centroid"),
             resolution=d.get("resolution", DEFAULT_RESOLUTION),

@@ -3,7 +3,8 @@
 Table 1 of Fan et al. (2025): consequents of dKp, dKi, dKd over E (rows, NB..PB) x EC (columns, NB..PB).
 
 Standard FLC (:func:`standard_flc`): the MacVicar-Whelan "PD-like" table, consequent index
-``k = clamp(i + j - 3, 0, 6)`` for e-term i and ec-term j (indices 0..6 = NB..PB), i.e. the output term follows
+``k = clamp(i + j - 3, 0, 6)`` for e-term i and ec-term j (indices 0..6 = NB..PB), i.e. the output term
+follows
 the sign and size of ``e + ec`` along the anti-diagonals and saturates at NB / PB:
 
 ======  ====  ====  ====  ====  ====  ====  ====
@@ -76,7 +77,8 @@ def table1(
     """The three Table-1 systems (dKp, dKi, dKd) of the paper.
 
     Inputs e, ec and each output are :func:`~auvtrack.fuzzy.variable.seven_terms` variables (Gaussian ends,
-    triangles inside, evenly spaced centres) on the given universes; min AND, min implication, max aggregation.
+    triangles inside, evenly spaced centres) on the given universes; min AND, min implication, max
+    aggregation.
 
     Parameters
     ----------
@@ -100,8 +102,13 @@ def table1(
     for name, tab in (("dKp", TABLE1_DKP), ("dKi", TABLE1_DKI), ("dKd", TABLE1_DKD)):
         out.append(
             FuzzySystem(
-                e, ec, seven_terms(name, out_universe), table=tab, defuzzifier=defuzzifier,
-                resolution=resolution, name=name,
+                e,
+                ec,
+                seven_terms(name, out_universe),
+                table=tab,
+                defuzzifier=defuzzifier,
+                resolution=resolution,
+                name=name,
             )
         )
     return out[0], out[1], out[2]
@@ -116,8 +123,10 @@ def standard_flc(
 ) -> FuzzySystem:
     """The standard direct Mamdani FLC: e, ec -> normalised command ``u`` (MacVicar-Whelan table).
 
-    Rule (e-term i, ec-term j) -> output term ``clamp(i + j - 3, 0, 6)`` (0..6 = NB..PB): the command grows with
-    ``e + ec`` along the anti-diagonals and saturates at NB/PB (table in the module doc). Same membership types
+    Rule (e-term i, ec-term j) -> output term ``clamp(i + j - 3, 0, 6)`` (0..6 = NB..PB): the command grows
+    with
+    ``e + ec`` along the anti-diagonals and saturates at NB/PB (table in the module doc). Same membership
+    types
     and inference as :func:`table1`; the table is odd, so with the symmetric default universes
     ``f(-e, -ec) = -f(e, ec)``.
 
@@ -137,6 +146,11 @@ def standard_flc(
         Named ``"u"``.
     """
     return FuzzySystem(
-        seven_terms("e", e_universe), seven_terms("ec", ec_universe), seven_terms("u", out_universe),
-        table=FLC_TABLE, defuzzifier=defuzzifier, resolution=resolution, name="u",
+        seven_terms("e", e_universe),
+        seven_terms("ec", ec_universe),
+        seven_terms("u", out_universe),
+        table=FLC_TABLE,
+        defuzzifier=defuzzifier,
+        resolution=resolution,
+        name="u",
     )

@@ -12,8 +12,9 @@ from plane angle to pitch moment (paper-notes section 3). We offer two maps:
 
 Each actuator is processed once per controller sample, in this order: saturate the command, then move the actual
 value toward it through a first-order lag (exact discretisation, ``1 - exp(-Ts/T)``) and a rate limit. The
-result is held over the sample (zero-order hold). Defaults: no lag and no rate limit, because the paper neglects
-actuator dynamics (Section 4.1).
+result is held over the sample (zero-order hold): the value the lag reaches at the end of the sample is applied
+over the whole sample, which leads the continuous lag by up to one sample (keep Ts well below the lag).
+Defaults: no lag and no rate limit, because the paper neglects actuator dynamics (Section 4.1).
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from typing import Literal
 
 import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
+
+from auvtrack.config import Config
 
 A_TAUU_MAX, A_TAUR_MAX, A_DELTA_MAX, A_PLANE_MAP, A_PLANE_K = 0, 1, 2, 3, 4
 A_RATE_U, A_RATE_D, A_RATE_R, A_LAG_U, A_LAG_D, A_LAG_R = 5, 6, 7, 8, 9, 10
@@ -33,10 +36,10 @@ PLANE_CONSTANT, PLANE_SPEED_SQUARED = 0, 1
 _DEFAULT_PLANE_GAIN = 1000.0 / math.radians(30.0)
 
 
-class ActuatorConfig(BaseModel):
+class ActuatorConfig(Config):
     """Limits and dynamics of the three actuators (SI units; the plane angle in degrees at this boundary)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=True)  # inf: no rate limit
 
     tau_u_max: float = Field(700.0, gt=0, description="Thrust saturation |tau_u| <= tau_u_max [N].")
     tau_r_max: float = Field(1000.0, gt=0, description="Rudder moment saturation |tau_r| <= tau_r_max [N m].")

@@ -47,7 +47,9 @@ class VehicleParams(BaseModel):
     X_udot: float = Field(..., le=0, description="Surge added-mass derivative X_u' [kg], <= 0.")
     Y_vdot: float = Field(..., le=0, description="Sway added-mass derivative Y_v' [kg], <= 0.")
     Z_wdot: float = Field(..., le=0, description="Heave added-mass derivative Z_w' [kg], <= 0.")
-    K_pdot: float = Field(0.0, le=0, description="Roll added-mass derivative K_p' [kg m^2/rad], <= 0 (unused in 5-DOF).")
+    K_pdot: float = Field(
+        0.0, le=0, description="Roll added-mass derivative K_p' [kg m^2/rad], <= 0 (unused in 5-DOF)."
+    )
     M_qdot: float = Field(..., le=0, description="Pitch added-mass derivative M_q' [kg m^2/rad], <= 0.")
     N_rdot: float = Field(..., le=0, description="Yaw added-mass derivative N_r' [kg m^2/rad], <= 0.")
     X_u: float = Field(..., le=0, description="Linear surge damping X_u [N s/m], <= 0.")

@@ -1,6 +1,7 @@
 """Figures of fuzzy systems: membership functions (the paper's Figure 3) and control surfaces.
 
-Both functions return a :class:`matplotlib.figure.Figure` built without pyplot (no global state, safe on the Agg
+Both functions return a :class:`matplotlib.figure.Figure` built without pyplot (no global state, safe on the
+Agg
 backend) and never call ``show()``; save with ``fig.savefig(path)``.
 """
 
@@ -29,9 +30,7 @@ def _plot_variable(ax: Any, var: LinguisticVariable, n: int) -> None:
     ax.legend(loc="upper center", ncol=min(len(var.terms), 7), fontsize="small", frameon=False)
 
 
-def plot_membership(
-    variable_or_system: LinguisticVariable | FuzzySystem, ax: Any = None, n: int = 601
-) -> Figure:
+def plot_membership(variable_or_system: LinguisticVariable | FuzzySystem, ax: Any = None, n: int = 601) -> Figure:
     """Membership functions of a variable, or of a system's inputs and output (the paper's Figure 3).
 
     Parameters

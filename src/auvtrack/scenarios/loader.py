@@ -18,9 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import ValidationError
 
-from auvtrack.errors import ConfigError, from_pydantic
+from auvtrack.errors import ConfigError
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.runner import RunSpec, sample_references
 
@@ -36,9 +35,7 @@ def _package_file(name: str) -> Path | None:
 def shipped_scenarios() -> list[str]:
     """Names of the scenario files shipped with the package (``paper/...``)."""
     root = Path(str(resources.files("auvtrack.scenarios")))
-    return sorted(
-        str(p.relative_to(root).with_suffix("")) for p in root.rglob("*.toml") if p.stem != "controllers"
-    )
+    return sorted(str(p.relative_to(root).with_suffix("")) for p in root.rglob("*.toml") if p.stem != "controllers")
 
 
 def _read_toml(source: str | Path) -> tuple[dict[str, Any], str]:
@@ -107,12 +104,7 @@ def scenario_from_dict(data: Mapping[str, Any], origin: str = "scenario") -> Sce
             raise ConfigError("controllers_from", lib, "must be a string")
         lib_data, _ = _read_toml(lib)
         data["controllers"] = _merge(lib_data.get("controllers", {}), data.get("controllers", {}))
-    try:
-        return Scenario(**data)
-    except ValidationError as exc:
-        raise from_pydantic(exc, "") from None
-    except ValueError as exc:
-        raise ConfigError(origin, "", str(exc)) from None
+    return Scenario(**data)
 
 
 def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Scenario:

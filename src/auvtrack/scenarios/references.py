@@ -23,13 +23,13 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from auvtrack.config import Config
 
 
-class Profile(BaseModel):
+class Profile(Config):
     """A set-point profile in time (see module doc)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     kind: Literal["constant", "steps", "ramp", "sinusoid"] = "constant"
     value: float = 0.0
@@ -74,10 +74,8 @@ class Profile(BaseModel):
         return y.astype(float)
 
 
-class Path(BaseModel):
+class Path(Config):
     """A horizontal path y = f(x) with a reference point moving along x (see module doc)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     kind: Literal["line", "sinusoid", "pulse"] = "line"
     speed: float = Field(1.0, gt=0, description="Speed of the reference point along x [m/s].")

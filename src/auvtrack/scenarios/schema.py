@@ -14,11 +14,12 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
 
+from auvtrack.config import Config
 from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
-from auvtrack.errors import ConfigError
 from auvtrack.disturbance.waves import D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_WAVE_ON, D_X_MAX, D_X_MIN, N_DIST
+from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.dynamics import STATE_NAMES
 from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
@@ -28,14 +29,12 @@ LoopName = Literal["speed", "depth", "pitch", "heading"]
 METRICS = ("speed", "depth", "heading", "cross_track", "position", "tracking_3d")
 
 
-class Simulation(BaseModel):
+class Simulation(Config):
     """Time settings. Defaults: 20 Hz control, 2 RK4 substeps (h = 25 ms).
 
     The fastest closed-loop mode of the paper's loops is about 2 rad/s (DFFL omega_n), so h * |lambda| <= 0.05 and
     RK4's local error is negligible (see tests/test_integrator.py); 20 Hz is a common AUV autopilot rate.
     """
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     duration: float = Field(100.0, gt=0, description="Simulated time [s].")
     sample_time: float = Field(0.05, gt=0, le=1.0, description="Controller sample time Ts [s].")
@@ -48,7 +47,7 @@ class Simulation(BaseModel):
         return round(self.duration / self.sample_time)
 
 
-class VehicleSpec(BaseModel):
+class VehicleSpec(Config):
     """The plant: a preset with optional coefficient overrides and the added-mass scale of Section 5.5."""
 
     model_config = ConfigDict(frozen=True, extra="allow", allow_inf_nan=False)
@@ -56,11 +55,16 @@ class VehicleSpec(BaseModel):
     preset: Literal["paper"] = "paper"
     added_mass_scale: float = Field(1.0, gt=0, description="Scale of the added-mass derivatives (Section 5.5).")
 
+    @model_validator(mode="after")
+    def _valid(self) -> VehicleSpec:
+        self.build()  # every override must give a valid vehicle, checked when the scenario is read
+        return self
+
     def nominal(self) -> VehicleParams:
         """The vehicle the controllers were tuned for (preset + overrides, no added-mass scaling)."""
         base = paper_auv()
         extra = dict(self.model_extra or {})
-        return make_vehicle({**base.model_dump(), **extra}) if extra else base
+        return make_vehicle({**base.model_dump(), **extra}, prefix="") if extra else base
 
     def build(self) -> VehicleParams:
         """The simulated plant."""
@@ -68,10 +72,8 @@ class VehicleSpec(BaseModel):
         return v if self.added_mass_scale == 1.0 else v.with_added_mass_scale(self.added_mass_scale)
 
 
-class Initial(BaseModel):
+class Initial(Config):
     """Initial state (angles in degrees at this boundary)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     x: float = 0.0
     y: float = 0.0
@@ -91,10 +93,8 @@ class Initial(BaseModel):
         return np.array([d[k] for k in STATE_NAMES], dtype=float)
 
 
-class References(BaseModel):
+class References(Config):
     """Set-point profiles and the horizontal path."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     speed: Profile = Profile(kind="constant", value=0.0)
     depth: Profile = Profile(kind="constant", value=0.0)
@@ -103,19 +103,15 @@ class References(BaseModel):
     path: Path | None = None
 
 
-class Guidance(BaseModel):
+class Guidance(Config):
     """Heading reference: pursuit of the path's reference point, or the heading profile."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     mode: Literal["none", "pursuit"] = "none"
     min_distance: float = Field(0.5, gt=0, description="Hold the heading reference nearer than this [m].")
 
 
-class Waves(BaseModel):
+class Waves(Config):
     """Sinusoidal surge/sway accelerations inside an x window (paper Section 5.6)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     enabled: bool = False
     amplitude_u: float = Field(0.3, ge=0, description="Surge acceleration amplitude A_u [m/s^2].")
@@ -136,18 +132,14 @@ class Waves(BaseModel):
         return d
 
 
-class Disturbance(BaseModel):
+class Disturbance(Config):
     """All disturbances of a scenario."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     waves: Waves = Waves()
 
 
-class ControllerFamily(BaseModel):
+class ControllerFamily(Config):
     """Loop specs of one controller family (missing loops fall back to the PID baseline)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     speed: LoopSpec | None = None
     depth: LoopSpec | None = None
@@ -156,10 +148,8 @@ class ControllerFamily(BaseModel):
     theta_ref_limit_deg: float = Field(30.0, gt=0, le=80)
 
 
-class Scenario(BaseModel):
+class Scenario(Config):
     """One experiment (see module doc)."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
 
     name: str
     description: str = ""

@@ -201,11 +201,11 @@ def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_eve
         acc[A_EFFORT + 0] += abs(tau_u) * ts
         acc[A_EFFORT + 1] += abs(tau_q) * ts
         acc[A_EFFORT + 2] += abs(tau_r) * ts
-        if abs(cmd_u) > a[A_TAUU_MAX]:
+        if abs(achievable[0]) >= a[A_TAUU_MAX]:
             acc[A_SAT + 0] += 1.0
         if abs(achievable[1]) >= abs(plane_gain(a, s[5])) * a[A_DELTA_MAX] * (1.0 - 1e-12) and cmd_q != 0.0:
             acc[A_SAT + 1] += 1.0
-        if abs(cmd_r) > a[A_TAUR_MAX]:
+        if abs(achievable[2]) >= a[A_TAUR_MAX]:
             acc[A_SAT + 2] += 1.0
         dx = r[R_X] - s[0]
         dy = r[R_Y] - s[1]

@@ -67,8 +67,8 @@ class RunSpec:
     autopilot: Autopilot
     x0: np.ndarray
     reference: np.ndarray
-    waves: Waves = Waves()
-    guidance: Guidance = Guidance()
+    waves: Waves = field(default_factory=Waves)
+    guidance: Guidance = field(default_factory=Guidance)
     config: dict[str, Any] = field(default_factory=dict)
 
 
