@@ -1,1 +1,34 @@
-"""Controllers (PID, FAPID, FLC, DFFL) and stability certificates."""
+"""Controllers and their stability certificates.
+
+* :class:`LoopSpec` / :class:`Autopilot`: validated descriptions of PID, FAPID (fuzzy adaptive PID), FLC and DFFL
+  loops, packed for the compiled kernel (:mod:`auvtrack.control.laws`, :mod:`auvtrack.control.dffl`);
+* :mod:`auvtrack.control.stability`: exact Routh-Hurwitz tests, gain-box vertex checks, common Lyapunov
+  functions, the paper's Theorem-1 set for comparison (loaded on first use: it imports cvxpy);
+* :func:`certify_autopilot` / :func:`require_stable`: certificates of a whole autopilot.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from auvtrack.control.spec import LOOPS, Autopilot, GainBounds, LoopSpec
+
+__all__ = [
+    "LOOPS",
+    "Autopilot",
+    "GainBounds",
+    "LoopSpec",
+    "certify_autopilot",
+    "require_stable",
+    "stability",
+]
+
+
+def __getattr__(name: str) -> Any:
+    import importlib
+
+    if name == "stability":
+        return importlib.import_module("auvtrack.control.stability")
+    if name in ("certify_autopilot", "require_stable"):
+        return getattr(importlib.import_module("auvtrack.control.certification"), name)
+    raise AttributeError(f"module 'auvtrack.control' has no attribute {name!r}")
