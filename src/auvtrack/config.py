@@ -22,4 +22,4 @@ class Config(BaseModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            raise from_pydantic(exc) from None
+            raise from_pydantic(exc, whole=type(self).__name__.lower()) from None

@@ -17,42 +17,43 @@ class ConfigError(ValueError):
     field : str
         Dotted path of the offending field, e.g. ``"vehicle.m"``.
     value : Any
-        The value that was given.
+        The value that was given (None: not shown).
     reason : str
         What is wrong with it, e.g. ``"must be > 0"``.
+    whole : bool
+        True when the problem is with a whole object (``field`` then names the object, not one of its fields).
     """
 
-    def __init__(self, field: str, value: Any, reason: str):
+    def __init__(self, field: str, value: Any, reason: str, *, whole: bool = False):
         self.field = field
         self.value = value
         self.reason = reason
+        self.whole = whole
         shown = repr(value)
-        if len(shown) > 80:
-            shown = shown[:77] + "..."
+        if len(shown) > 100:  # keep both ends: the tail of a path names the file
+            shown = shown[:45] + "..." + shown[-52:]
         super().__init__(f"{field}: {reason} (got {shown})" if value is not None else f"{field}: {reason}")
 
 
-def from_pydantic(exc: Exception, prefix: str = "") -> ConfigError:
-    """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` naming the first bad field."""
+def from_pydantic(exc: Exception, prefix: str = "", whole: str = "input") -> ConfigError:
+    """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` naming the first bad field.
+
+    ``prefix`` is prepended to the field path; ``whole`` names the object when the problem is not with one field.
+    """
     errors = exc.errors()  # type: ignore[attr-defined]
     first = errors[0]
     loc = ".".join(str(p) for p in first.get("loc", ()))
+    outer = ".".join(p for p in (prefix, loc) if p)
     inner = (first.get("ctx") or {}).get("error")
-    if isinstance(inner, ConfigError):  # raised by a nested config or validator that named its own field
-        outer = ".".join(p for p in (prefix, loc) if p)
-        last = outer.rsplit(".", 1)[-1]
-        field = inner.field if (not outer or inner.field.startswith(f"{last}.")) else f"{outer}.{inner.field}"
-        if outer and inner.field.startswith(f"{last}.") and outer != last:
-            field = f"{outer.rsplit('.', 1)[0]}.{inner.field}"
-        return ConfigError(field, inner.value, inner.reason)
-    field = f"{prefix}.{loc}" if prefix and loc else (prefix or loc or "scenario")
-    msg = first.get("msg", "invalid value")
-    msg = msg.removeprefix("Value error, ")
+    if isinstance(inner, ConfigError):  # raised by a nested config or a validator that named its own field
+        if inner.whole:
+            return ConfigError(outer or inner.field, inner.value, inner.reason, whole=not outer)
+        return ConfigError(f"{outer}.{inner.field}" if outer else inner.field, inner.value, inner.reason)
+    msg = first.get("msg", "invalid value").removeprefix("Value error, ")
     if first.get("type") == "extra_forbidden":
         msg = "unknown key"
     if first.get("type") == "missing":
         msg = "required value is missing"
     extra = f" ({len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
     value = None if not loc or first.get("type") == "missing" else first.get("input")
-    err = ConfigError(field, value, msg + extra)
-    return err
+    return ConfigError(outer or whole, value, msg + extra, whole=not outer)

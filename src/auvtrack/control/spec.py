@@ -57,6 +57,7 @@ from auvtrack.control.laws import (
     CONTROLLER_TYPES,
     N_CP,
 )
+from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig
 
 LOOPS = ("speed", "depth", "pitch", "heading")
@@ -74,6 +75,14 @@ class GainBounds(Config):
     kp: tuple[float, float] = (-math.inf, math.inf)
     ki: tuple[float, float] = (-math.inf, math.inf)
     kd: tuple[float, float] = (-math.inf, math.inf)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> GainBounds:
+        for name in ("kp", "ki", "kd"):
+            lo, hi = getattr(self, name)
+            if math.isnan(lo) or math.isnan(hi) or lo > hi:
+                raise ConfigError(name, (lo, hi), "must be an interval [lo, hi] with lo <= hi")
+        return self
 
 
 class LoopSpec(Config):
@@ -113,7 +122,15 @@ class LoopSpec(Config):
     @model_validator(mode="after")
     def _consistent(self) -> LoopSpec:
         if self.type == "DFFL" and self.k1 <= 0:
-            raise ValueError("DFFL needs k1 > 0")
+            raise ConfigError("k1", self.k1, "DFFL needs k1 > 0")
+        if self.type == "FAPID":
+            box = self.reachable_box()
+            for name in ("kp", "ki", "kd"):
+                lo, hi = getattr(box, name)
+                if lo > hi:
+                    raise ConfigError(
+                        "gain_bounds", getattr(self.gain_bounds, name), f"does not overlap {name}0 +- d{name}"
+                    )
         return self
 
     def reachable_box(self, out_edge: float = 1.0) -> GainBounds:
@@ -142,7 +159,9 @@ class Autopilot(Config):
     @model_validator(mode="after")
     def _dffl_channels(self) -> Autopilot:
         if self.depth.type == "DFFL":
-            raise ValueError("depth: DFFL acts on u, theta, psi; the depth outer loop must be PID, FAPID or FLC")
+            raise ConfigError(
+                "depth.type", "DFFL", "DFFL acts on u, theta, psi; the depth loop must be PID, FAPID or FLC"
+            )
         return self
 
     def loops(self) -> dict[str, LoopSpec]:

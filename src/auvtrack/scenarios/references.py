@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from auvtrack.config import Config
+from auvtrack.errors import ConfigError
 
 
 class Profile(Config):
@@ -45,11 +46,11 @@ class Profile(Config):
     def _check(self) -> Profile:
         if self.kind in ("steps", "ramp"):
             if not self.times or len(self.times) != len(self.values):
-                raise ValueError("times and values must be non-empty lists of the same length")
+                raise ConfigError("values", self.values, "times and values must be non-empty lists of the same length")
             if any(b <= a for a, b in zip(self.times, self.times[1:], strict=False)):
-                raise ValueError("times must increase strictly")
+                raise ConfigError("times", self.times, "must increase strictly")
             if self.kind == "steps" and self.times[0] != 0.0:
-                raise ValueError("steps: times[0] must be 0")
+                raise ConfigError("times", self.times, "steps: times[0] must be 0")
         return self
 
     def sample(self, t: np.ndarray, ts: float) -> np.ndarray:
@@ -64,12 +65,13 @@ class Profile(Config):
         else:
             y = self.mean + self.amplitude * np.sin(2 * np.pi * t / self.period + math.radians(self.phase_deg))
         if self.prefilter > 0:
+            # exact discretisation of 1/(T s + 1) for an input held over each sample: the sample k value
+            # depends on the inputs up to k - 1
             a = math.exp(-ts / self.prefilter)
             out = np.empty_like(y)
-            acc = y[0]
-            for i, yi in enumerate(y):
-                acc = a * acc + (1 - a) * yi if i else acc
-                out[i] = acc
+            out[0] = y[0]
+            for i in range(1, len(y)):
+                out[i] = a * out[i - 1] + (1 - a) * y[i - 1]
             y = out
         return y.astype(float)
 

@@ -174,16 +174,18 @@ class Scenario(Config):
     def _check(self) -> Scenario:
         unknown = [c for c in self.compare if c not in self.controllers]
         if unknown:
-            raise ValueError(f"compare names unknown controller(s) {unknown}; known: {sorted(self.controllers)}")
+            raise ConfigError(
+                "compare", unknown, f"unknown controller(s); known: {', '.join(sorted(self.controllers))}"
+            )
         if "PID" not in self.controllers:
-            raise ValueError("the controller library must define the baseline 'PID'")
+            raise ConfigError("controllers", sorted(self.controllers), "the library must define the baseline 'PID'")
         for loop in self.compared_loops:
             if loop not in self.loops:
-                raise ValueError(f"compared loop {loop!r} is not active (loops = {self.loops})")
+                raise ConfigError("compared_loops", loop, f"is not an active loop (loops = {self.loops})")
         if self.guidance.mode == "pursuit" and self.reference.path is None:
-            raise ValueError("pursuit guidance needs reference.path")
+            raise ConfigError("guidance.mode", "pursuit", "pursuit guidance needs reference.path")
         if self.metric in ("cross_track", "position", "tracking_3d") and self.reference.path is None:
-            raise ValueError(f"metric {self.metric!r} needs reference.path")
+            raise ConfigError("metric", self.metric, "needs reference.path")
         return self
 
     def autopilot(self, family: str) -> Autopilot:

@@ -1,0 +1,203 @@
+"""Scenario data: reference profiles, paths, the autopilot composition rule and overrides."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auvtrack.control.spec import LoopSpec
+from auvtrack.errors import ConfigError
+from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario, parse_override, shipped_scenarios
+from auvtrack.scenarios.references import Path, Profile
+
+# --- profiles -----------------------------------------------------------------------------------------------------
+
+
+def test_constant_profile():
+    t = np.array([0.0, 1.0, 2.5])
+    assert np.array_equal(Profile(kind="constant", value=1.5).sample(t, 0.5), [1.5, 1.5, 1.5])
+
+
+def test_steps_profile_hand_values():
+    p = Profile(kind="steps", times=[0.0, 10.0, 20.0], values=[1.0, 2.0, -3.0])
+    t = np.array([0.0, 9.99, 10.0, 15.0, 19.999, 20.0, 100.0])
+    assert np.array_equal(p.sample(t, 0.05), [1.0, 1.0, 2.0, 2.0, 2.0, -3.0, -3.0])
+
+
+def test_ramp_profile_hand_values():
+    p = Profile(kind="ramp", times=[0.0, 10.0, 30.0], values=[0.0, 20.0, 10.0])
+    t = np.array([0.0, 2.5, 10.0, 20.0, 30.0, 45.0])
+    np.testing.assert_allclose(p.sample(t, 0.05), [0.0, 5.0, 20.0, 15.0, 10.0, 10.0], rtol=0, atol=1e-12)
+
+
+def test_sinusoid_profile_hand_values():
+    p = Profile(kind="sinusoid", mean=1.0, amplitude=2.0, period=4.0, phase_deg=90.0)
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0])
+    np.testing.assert_allclose(p.sample(t, 0.05), [3.0, 1.0, -1.0, 1.0, 3.0], rtol=0, atol=1e-12)
+
+
+def test_prefilter_starts_at_the_first_value_and_converges_monotonically():
+    ts, tau = 0.5, 1.0
+    p = Profile(kind="steps", times=[0.0, 1.0], values=[2.0, 3.0], prefilter=tau)
+    t = np.arange(0.0, 20.0, ts)
+    y = p.sample(t, ts)
+    assert y[0] == 2.0 and y[1] == 2.0  # no step yet
+    assert np.all(np.diff(y) >= 0) and np.all(y <= 3.0)
+    assert y[-1] == pytest.approx(3.0, abs=1e-6)
+    # one sample of the filter moves a fraction 1 - exp(-Ts / tau) of the remaining distance
+    a = math.exp(-ts / tau)
+    np.testing.assert_allclose(3.0 - y[3:], (3.0 - y[2:-1]) * a, rtol=0, atol=1e-14)
+
+
+def test_prefilter_is_the_exact_discretisation_of_a_first_order_filter():
+    ts, tau = 0.5, 1.0
+    p = Profile(kind="steps", times=[0.0, 1.0], values=[0.0, 1.0], prefilter=tau)
+    t = np.arange(0.0, 10.0, ts)
+    expected = np.where(t >= 1.0, 1.0 - np.exp(-(t - 1.0) / tau), 0.0)
+    np.testing.assert_allclose(p.sample(t, ts), expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"kind": "steps", "times": [0.0, 1.0]},  # values missing
+        {"kind": "steps", "times": [1.0], "values": [1.0]},  # steps must start at 0
+        {"kind": "ramp", "times": [0.0, 5.0, 5.0], "values": [0.0, 1.0, 2.0]},  # not strictly increasing
+        {"kind": "ramp"},
+        {"kind": "sinusoid", "period": 0.0},
+        {"kind": "steps", "times": [0.0], "values": [1.0], "prefilter": -1.0},
+        {"kind": "square"},
+    ],
+)
+def test_bad_profiles_are_rejected(kwargs):
+    with pytest.raises(ConfigError):
+        Profile(**kwargs)
+
+
+# --- paths --------------------------------------------------------------------------------------------------------
+
+
+def test_line_path():
+    p = Path(kind="line", y0=-2.0, x0=10.0)
+    assert np.array_equal(p.y_of_x([-5.0, 0.0, 10.0, 1e4]), [-2.0, -2.0, -2.0, -2.0])
+
+
+def test_sinusoid_path_hand_values_including_before_x0():
+    p = Path(kind="sinusoid", x0=10.0, y0=1.0, amplitude=10.0, wavelength=100.0)
+    x = np.array([-50.0, 0.0, 10.0, 35.0, 60.0, 85.0, 110.0])
+    np.testing.assert_allclose(p.y_of_x(x), [1.0, 1.0, 1.0, 11.0, 1.0, -9.0, 1.0], rtol=0, atol=1e-12)
+
+
+def test_pulse_path_hand_values_including_before_x0():
+    p = Path(kind="pulse", x0=10.0, y0=1.0, amplitude=10.0, wavelength=100.0)
+    x = np.array([-100.0, 0.0, 10.0, 59.99, 60.0, 109.99, 110.0, 160.0, 210.0])
+    assert np.array_equal(p.y_of_x(x), [1.0, 1.0, 1.0, 1.0, 11.0, 11.0, 1.0, 11.0, 1.0])
+
+
+def test_path_reference_point_moves_at_its_speed_after_start():
+    p = Path(kind="sinusoid", speed=1.5, x0=10.0, start=4.0, amplitude=2.0, wavelength=60.0)
+    xr, yr = p.point(np.array([0.0, 4.0, 14.0]))
+    np.testing.assert_allclose(xr, [10.0, 10.0, 25.0])
+    np.testing.assert_allclose(yr, [0.0, 0.0, 2.0], atol=1e-12)  # x - x0 = 15 = a quarter wavelength
+
+
+# --- autopilot composition ----------------------------------------------------------------------------------------
+
+
+def test_autopilot_compared_loop_takes_the_family_spec_others_the_pid_baseline():
+    sc = load_scenario("paper/depth")  # loops speed, depth, pitch; compared: depth
+    pid = sc.controllers["PID"]
+    ap = sc.autopilot("FAPID")
+    assert ap.depth == sc.controllers["FAPID"].depth and ap.depth.type == "FAPID"
+    assert ap.speed == pid.speed and ap.pitch == pid.pitch  # FAPID defines speed too, but it is not compared here
+    assert ap.heading == LoopSpec(type="off")
+    flc = sc.autopilot("FLC")
+    assert flc.depth.type == "FLC" and flc.speed == pid.speed
+
+
+def test_autopilot_family_without_a_loop_falls_back_to_pid():
+    sc = load_scenario("paper/waves")  # every loop compared
+    pid = sc.controllers["PID"]
+    dffl = sc.autopilot("DFFL")
+    assert (dffl.speed.type, dffl.pitch.type, dffl.heading.type) == ("DFFL", "DFFL", "DFFL")
+    assert dffl.depth == pid.depth  # DFFL has no depth loop
+    fapid = sc.autopilot("FAPID")
+    assert fapid.pitch == pid.pitch  # FAPID has no pitch loop: the PID inner loop
+    assert (fapid.speed.type, fapid.depth.type, fapid.heading.type) == ("FAPID", "FAPID", "FAPID")
+
+
+def test_autopilot_inactive_loops_are_off_and_pid_is_the_papers():
+    sc = load_scenario("paper/horizontal")
+    ap = sc.autopilot("PID")
+    assert ap.depth.type == "off" and ap.pitch.type == "off"
+    assert (ap.speed.kp, ap.speed.ki, ap.speed.kd) == (100.0, 20.0, 0.0)
+    assert (ap.heading.kp, ap.heading.ki, ap.heading.kd) == (100.0, 20.0, 100.0)
+    d = load_scenario("paper/depth").autopilot("PID")
+    assert (d.depth.kp, d.depth.ki, d.depth.kd) == (2.0, 0.1, 1.0)
+    assert (d.pitch.kp, d.pitch.ki, d.pitch.kd) == (200.0, 1.0, 100.0)
+
+
+def test_fapid_starts_from_the_pid_baseline():
+    sc = load_scenario("paper/comprehensive")
+    for loop in ("speed", "depth", "heading"):
+        f, p = getattr(sc.controllers["FAPID"], loop), getattr(sc.controllers["PID"], loop)
+        assert (f.kp, f.ki, f.kd) == (p.kp, p.ki, p.kd), loop
+
+
+def test_autopilot_unknown_family():
+    with pytest.raises(ConfigError, match="NOPE"):
+        load_scenario("paper/speed").autopilot("NOPE")
+
+
+# --- loading and overrides ----------------------------------------------------------------------------------------
+
+
+def test_shipped_scenarios_load():
+    assert {f"paper/{n}" for n in PAPER_EXPERIMENTS} <= set(shipped_scenarios())
+    assert "paper/controllers" not in shipped_scenarios()  # the library is not a scenario
+    for n in PAPER_EXPERIMENTS:
+        sc = load_scenario(f"paper/{n}")
+        assert sc.name == n and sc.paper_nrmse and set(sc.paper_nrmse) == set(sc.compare)
+        assert math.fsum(sc.paper_nrmse.values()) == pytest.approx(1.0, abs=1.5e-3)
+
+
+def test_overrides_mapping_and_strings_agree():
+    a = load_scenario("paper/speed", {"simulation.duration": 50.0, "initial.u": 0.25, "guidance.min_distance": 2})
+    b = load_scenario("paper/speed", ["simulation.duration=50", "initial.u = 0.25", "guidance.min_distance=2"])
+    assert a == b
+    assert a.simulation.duration == 50.0 and a.initial.u == 0.25 and a.guidance.min_distance == 2.0
+    assert a.simulation.sample_time == 0.05  # untouched
+
+
+def test_override_values_are_read_as_toml():
+    sc = load_scenario(
+        "paper/speed", ['compare=["PID"]', "reference.speed.values=[1, 2, 3, 4]", "disturbance.waves.enabled=true"]
+    )
+    assert sc.compare == ["PID"]
+    assert sc.reference.speed.values == [1.0, 2.0, 3.0, 4.0]
+    assert sc.disturbance.waves.enabled is True
+    assert parse_override("guidance.mode=pursuit") == ("guidance.mode", "pursuit")  # a bare word is a string
+    assert parse_override("a.b = 1e-3") == ("a.b", 0.001)
+
+
+@pytest.mark.parametrize(
+    ("override", "field"),
+    [
+        ({"simulation.bogus": 1}, "simulation.bogus"),
+        ({"simulation.duration": -1.0}, "simulation.duration"),
+        (["initial.u=fast"], "initial.u"),
+        (["simulation.duration"], "--set"),
+        ({"simulation.duration.x": 1}, "simulation.duration.x"),
+    ],
+)
+def test_bad_overrides_name_the_field(override, field):
+    with pytest.raises(ConfigError) as info:
+        load_scenario("paper/speed", override)
+    assert info.value.field == field
+
+
+def test_override_does_not_touch_the_shipped_file():
+    load_scenario("paper/speed", {"simulation.duration": 1.0})
+    assert load_scenario("paper/speed").simulation.duration == 200.0
