@@ -60,7 +60,9 @@ def _skfuzzy_sim(system):
         for name, m in var.terms.items():
             sk[name] = mf(m)
     rules = [ctrl.Rule(e[a] & ec[b], out[c]) for a, b, c in system.rules]
-    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+    # cache=False: skfuzzy otherwise memoises results by input, and a timing that repeats its inputs measures
+    # dictionary look-ups, not inference
+    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
 
 
 def _simpful_system(system):

@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
-from auvtrack.fuzzy.compiled import fuzzy_eval
+from auvtrack.fuzzy.compiled import exact_work_size, fuzzy_eval_into
 
 # controller types
 CT_OFF, CT_PID, CT_FAPID, CT_FLC, CT_DFFL = 0, 1, 2, 3, 4
@@ -57,7 +58,7 @@ def _clamp(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def front_end(cp, cs, e, y, ts):
     """Update the filtered error rate ``ec`` and measurement rate; returns ``ec``."""
     if cs[S_INIT] == 0.0:
@@ -85,14 +86,23 @@ def front_end(cp, cs, e, y, ts):
 @njit(cache=True)
 def scheduled_gains(cp, cs, bank, e, ec):
     """Gains of a PID or FAPID loop at this sample (FAPID: K0 + dK, projected into the certified box)."""
+    return scheduled_gains_into(cp, cs, bank, e, ec, np.empty(exact_work_size(bank)))
+
+
+@njit(cache=True, inline="always")
+def scheduled_gains_into(cp, cs, bank, e, ec, work):
+    """:func:`scheduled_gains` with ``work`` (float64, >= ``exact_work_size(bank)``) as the fuzzy scratch."""
     kp, ki, kd = cp[C_KP], cp[C_KI], cp[C_KD]
     if cp[C_TYPE] == CT_FAPID:
         en = cp[C_KE] * e
         ecn = cp[C_KEC] * ec
         tab = cp[C_TABLE] != 0.0
-        kp = _clamp(kp + cp[C_DKP] * fuzzy_eval(bank, int(cp[C_FZ0]), en, ecn, tab), cp[C_KP_LO], cp[C_KP_HI])
-        ki = _clamp(ki + cp[C_DKI] * fuzzy_eval(bank, int(cp[C_FZ1]), en, ecn, tab), cp[C_KI_LO], cp[C_KI_HI])
-        kd = _clamp(kd + cp[C_DKD] * fuzzy_eval(bank, int(cp[C_FZ2]), en, ecn, tab), cp[C_KD_LO], cp[C_KD_HI])
+        kp = _clamp(kp + cp[C_DKP] * fuzzy_eval_into(bank, int(cp[C_FZ0]), en, ecn, tab, work), cp[C_KP_LO],
+                    cp[C_KP_HI])  # fmt: skip
+        ki = _clamp(ki + cp[C_DKI] * fuzzy_eval_into(bank, int(cp[C_FZ1]), en, ecn, tab, work), cp[C_KI_LO],
+                    cp[C_KI_HI])  # fmt: skip
+        kd = _clamp(kd + cp[C_DKD] * fuzzy_eval_into(bank, int(cp[C_FZ2]), en, ecn, tab, work), cp[C_KD_LO],
+                    cp[C_KD_HI])  # fmt: skip
     cs[S_KP], cs[S_KI], cs[S_KD] = kp, ki, kd
     return kp, ki, kd
 
@@ -100,23 +110,33 @@ def scheduled_gains(cp, cs, bank, e, ec):
 @njit(cache=True)
 def loop_command(cp, cs, bank, e, y, ts):
     """Command of a PID, FAPID or FLC loop for error ``e`` and measurement ``y`` (clamped to [lo, hi])."""
+    return loop_command_into(cp, cs, bank, e, y, ts, np.empty(exact_work_size(bank)))
+
+
+@njit(cache=True, _nrt=False)
+def loop_command_into(cp, cs, bank, e, y, ts, work):
+    """:func:`loop_command` with ``work`` (float64, >= ``exact_work_size(bank)``) as the fuzzy scratch.
+
+    Never allocates, and is compiled without reference counting (``_nrt=False``): the closed-loop kernel calls it
+    every sample with views of arrays that every thread of a batch shares.
+    """
     ec = front_end(cp, cs, e, y, ts)
     typ = cp[C_TYPE]
     if typ == CT_FLC:
-        f = fuzzy_eval(bank, int(cp[C_FZ0]), cp[C_KE] * e, cp[C_KEC] * ec, cp[C_TABLE] != 0.0)
+        f = fuzzy_eval_into(bank, int(cp[C_FZ0]), cp[C_KE] * e, cp[C_KEC] * ec, cp[C_TABLE] != 0.0, work)
         v = cp[C_KU] * f
         if cp[C_FLC_INC] != 0.0:
             v = cs[S_UPREV] + ts * v
         cs[S_KP], cs[S_KI], cs[S_KD] = 0.0, 0.0, 0.0
     else:
-        kp, _, kd = scheduled_gains(cp, cs, bank, e, ec)
+        kp, _, kd = scheduled_gains_into(cp, cs, bank, e, ec, work)
         rate = -cs[S_DY] if cp[C_DMEAS] != 0.0 else ec
         v = kp * e + cs[S_I] + kd * rate
     cs[S_V] = v
     return _clamp(cp[C_SIGN] * v, cp[C_LO], cp[C_HI])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def loop_update(cp, cs, u_sat, ts):
     """Advance the integrator after the actuator applied ``u_sat`` (in output units, after all limits)."""
     u_pid = cp[C_SIGN] * u_sat  # back to the controller's own sign

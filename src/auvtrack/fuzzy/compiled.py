@@ -200,6 +200,12 @@ def _eval_exact_core(bank, s, e, ec, work):
     return num / den if den > 0.0 else 0.5 * (grid[0] + grid[g - 1])
 
 
+@njit(cache=True, inline="always")
+def exact_work_size(bank):
+    """Length of the float64 scratch :func:`_eval_exact_core` needs for this bank."""
+    return 3 * MAX_TERMS + bank.out_grid.shape[1]
+
+
 @njit(cache=True)
 def eval_exact(bank, s, e, ec):
     """Exact Mamdani output of system ``s`` of the bank at inputs (e, ec) (clamped into the universes)."""
@@ -231,6 +237,14 @@ def fuzzy_eval(bank, s, e, ec, use_table):
     if use_table:
         return eval_table(bank, s, e, ec)
     return eval_exact(bank, s, e, ec)
+
+
+@njit(cache=True, inline="always")
+def fuzzy_eval_into(bank, s, e, ec, use_table, work):
+    """:func:`fuzzy_eval` with ``work`` (float64, >= ``exact_work_size(bank)``) as the exact path's scratch."""
+    if use_table:
+        return eval_table(bank, s, e, ec)
+    return _eval_exact_core(bank, s, e, ec, work)
 
 
 @njit(cache=True)

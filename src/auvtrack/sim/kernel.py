@@ -33,12 +33,13 @@ from auvtrack.control.laws import (
     S_KD,
     S_KI,
     S_KP,
-    loop_command,
+    loop_command_into,
     loop_update,
     reference_rates,
     wrap_angle,
 )
 from auvtrack.disturbance.waves import wave_acceleration
+from auvtrack.fuzzy.compiled import exact_work_size
 from auvtrack.guidance.pursuit import pursuit_heading
 from auvtrack.model.actuators import A_DELTA_MAX, A_TAUR_MAX, A_TAUU_MAX, actuator_step, plane_gain
 from auvtrack.model.dynamics import model_rhs
@@ -90,7 +91,7 @@ def _rhs(t, s, tau_u, tau_q, tau_r, p, d, out):
     out[6] += av
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, k1, k2, k3, k4, tmp):
     """One classical RK4 step of size h [s] of the model (+ disturbance) with the inputs held; s updated in place."""
     n = s.shape[0]
@@ -125,14 +126,22 @@ def _diverged(s):
 def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc):
     """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows."""
     s = x0.copy()
-    k1 = np.empty(10)
-    k2 = np.empty(10)
-    k3 = np.empty(10)
-    k4 = np.empty(10)
-    tmp = np.empty(10)
-    act = np.zeros(3)
-    achievable = np.zeros(3)
+    work = np.zeros((8, 10))  # k1, k2, k3, k4, tmp (RK4); act, achievable (actuators)
     cs = np.zeros((N_LOOPS, N_CS))
+    fz = np.empty(exact_work_size(bank))
+    _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc, work, cs, fz)
+    return s
+
+
+# No reference counting in the per-step code (``_nrt=False``: it never allocates; the caller owns every array).
+# Counting costs an atomic add per array view or argument, and the counters of the arrays shared by the batch
+# (ctl, refs, bank) then bounce between cores.
+@njit(cache=True, _nrt=False)
+def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc, work, cs, fz):
+    """The loop of :func:`simulate_one` on preallocated state ``s`` (10,), scratch ``work`` (8, 10), ``cs``."""
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
+    act = work[5, 0:3]
+    achievable = work[6, 0:3]
     n_rec = rec_s.shape[0]
     h = ts / n_sub
     psi_ref = s[4]
@@ -149,7 +158,7 @@ def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_eve
         # depth outer loop -> pitch reference
         e_depth = r[R_Z] - s[2]
         if ctl[L_DEPTH, C_TYPE] != CT_OFF:
-            theta_ref = loop_command(ctl[L_DEPTH], cs[L_DEPTH], bank, e_depth, s[2], ts)
+            theta_ref = loop_command_into(ctl[L_DEPTH], cs[L_DEPTH], bank, e_depth, s[2], ts, fz)
         else:
             theta_ref = r[R_THETA]
         e_speed = r[R_U] - s[5]
@@ -162,14 +171,14 @@ def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_eve
             rd, _ = reference_rates(ctl[L_SPEED], cs[L_SPEED], r[R_U], ts)
             cmd_u = _clamp(dffl_surge(ctl[L_SPEED], pc, s, r[R_U], rd), ctl[L_SPEED, C_LO], ctl[L_SPEED, C_HI])
         elif typ != CT_OFF:
-            cmd_u = loop_command(ctl[L_SPEED], cs[L_SPEED], bank, e_speed, s[5], ts)
+            cmd_u = loop_command_into(ctl[L_SPEED], cs[L_SPEED], bank, e_speed, s[5], ts, fz)
         cmd_q = 0.0
         typ = ctl[L_PITCH, C_TYPE]
         if typ == CT_DFFL:
             rd, rdd = reference_rates(ctl[L_PITCH], cs[L_PITCH], theta_ref, ts)
             cmd_q = _clamp(dffl_pitch(ctl[L_PITCH], pc, s, theta_ref, rd, rdd), ctl[L_PITCH, C_LO], ctl[L_PITCH, C_HI])
         elif typ != CT_OFF:
-            cmd_q = loop_command(ctl[L_PITCH], cs[L_PITCH], bank, e_pitch, s[3], ts)
+            cmd_q = loop_command_into(ctl[L_PITCH], cs[L_PITCH], bank, e_pitch, s[3], ts, fz)
         cmd_r = 0.0
         typ = ctl[L_HEADING, C_TYPE]
         if typ == CT_DFFL:
@@ -178,7 +187,7 @@ def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_eve
                 dffl_yaw(ctl[L_HEADING], pc, s, psi_ref, rd, rdd), ctl[L_HEADING, C_LO], ctl[L_HEADING, C_HI]
             )
         elif typ != CT_OFF:
-            cmd_r = loop_command(ctl[L_HEADING], cs[L_HEADING], bank, e_head, s[4], ts)
+            cmd_r = loop_command_into(ctl[L_HEADING], cs[L_HEADING], bank, e_head, s[4], ts, fz)
         # actuators, then anti-windup with what they could apply
         tau_u, tau_q, tau_r = actuator_step(a, cmd_u, cmd_q, cmd_r, s[5], act, ts, achievable)
         if ctl[L_SPEED, C_TYPE] != CT_OFF and ctl[L_SPEED, C_TYPE] != CT_DFFL:
@@ -244,7 +253,6 @@ def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_eve
                 for i in range(rec_g.shape[1]):
                     rec_g[row, i] = np.nan
             break
-    return s
 
 
 @njit(cache=True, parallel=True)
