@@ -21,7 +21,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ from typing import Any
 import numpy as np
 
 import auvtrack.scenarios  # noqa: F401  (first: auvtrack.sim.runner and the scenarios import each other)
+from benchmarks.timing import best_time
 
 SOURCE = Path(__file__).with_name("c_reference") / "closed_loop.c"
 CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99")
@@ -140,15 +140,6 @@ def trajectory_difference(duration: float | None = None) -> float:
     return float(max(np.max(np.abs(rec_k - rec_c)), np.max(np.abs(acc_k - acc_c) / (1.0 + np.abs(acc_k)))))
 
 
-def _best(fn, repeats: int) -> float:
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def run(quick: bool = False) -> dict:
     """C steps per second on the comprehensive FAPID scenario (single core), best of ``repeats``."""
     from auvtrack.sim.runner import pack_runs
@@ -158,11 +149,11 @@ def run(quick: bool = False) -> dict:
     sc, spec = comprehensive_fapid(1000.0)  # 20,000 samples
     arrays = pack_runs([spec])
     run_c(arrays, sc.simulation)
-    dt = _best(lambda: run_c(arrays, sc.simulation), repeats)
+    dt = best_time(lambda: run_c(arrays, sc.simulation), repeats)
     n_batch = 100 if quick else 1000
     sc_b, spec_b = comprehensive_fapid(30.0)
     arrays_b = pack_runs([spec_b] * n_batch)
-    dt_b = _best(lambda: run_c(arrays_b, sc_b.simulation), repeats)
+    dt_b = best_time(lambda: run_c(arrays_b, sc_b.simulation), repeats)
     return {
         "c_compiler": compile_reference()._auvtrack_cmd,
         "c_max_trajectory_difference": err,

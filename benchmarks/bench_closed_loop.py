@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 
 import numpy as np
 
 from auvtrack.scenarios import load_scenario, scenario_runs
 from auvtrack.sim.runner import pack_runs, run_packed
 from benchmarks.pure_python import coefficients, simulate_speed_pid
+from benchmarks.timing import best_time
 
 BATCHES = (1, 100, 10_000)
 
@@ -51,15 +51,6 @@ def check_same_trajectory(duration: float = 200.0, tol: float = 1e-9) -> float:
     return err
 
 
-def _best(fn, repeats: int) -> float:
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def run(quick: bool = False) -> dict:
     """Measure and return a JSON-able dict of steps per second and ratios."""
     duration = 10.0 if quick else 50.0  # 200 / 1000 samples per scenario
@@ -72,11 +63,11 @@ def run(quick: bool = False) -> dict:
         sc, spec = _scenario(big_duration if n >= 10_000 else duration)
         arrays = pack_runs([spec] * n)
         run_packed(arrays, sc.simulation, record=False)  # warm up (compilation, threads)
-        dt = _best(lambda arrays=arrays, sim=sc.simulation: run_packed(arrays, sim, record=False), repeats)
+        dt = best_time(lambda arrays=arrays, sim=sc.simulation: run_packed(arrays, sim, record=False), repeats)
         rates[str(n)] = n * sc.simulation.n_steps / dt
 
     sc, spec = _scenario(duration)
-    dt = _best(lambda: pure_python_states(spec, sc.simulation), repeats)
+    dt = best_time(lambda: pure_python_states(spec, sc.simulation), repeats)
     py_rate = sc.simulation.n_steps / dt
     import numba
 

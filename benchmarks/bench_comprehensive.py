@@ -11,11 +11,11 @@ scenarios single-threaded; the kernel uses every numba thread for batches. Best 
 
 from __future__ import annotations
 
-import math
 import sys
-import time
 
 import numpy as np
+
+from benchmarks.timing import best_time
 
 SINGLE_DURATION = 1000.0  # s: 20,000 samples
 BATCH_DURATIONS = {1_000: 30.0, 100_000: 5.0}
@@ -32,15 +32,6 @@ def replicate(arrays: dict, n: int, seed: int = 0) -> dict:
     rng = np.random.default_rng(seed)
     out["x0"][1:, 1] += rng.uniform(-1.0, 1.0, n - 1)
     return out
-
-
-def _best(fn, repeats: int) -> float:
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def run(quick: bool = False) -> dict:
@@ -61,8 +52,8 @@ def run(quick: bool = False) -> dict:
     sc, spec = comprehensive_fapid(SINGLE_DURATION)
     one = pack_runs([spec])
     run_packed(one, sc.simulation, record=False)  # compile / load the cache
-    dt = _best(lambda: run_packed(one, sc.simulation, record=False), repeats)
-    dt_c = _best(lambda: run_c(one, sc.simulation), repeats)
+    dt = best_time(lambda: run_packed(one, sc.simulation, record=False), repeats)
+    dt_c = best_time(lambda: run_c(one, sc.simulation), repeats)
     res["single_run_20000_steps_s"] = dt
     res["c_single_run_20000_steps_s"] = dt_c
     res["single_run_ratio_to_c"] = dt / dt_c
@@ -74,12 +65,12 @@ def run(quick: bool = False) -> dict:
         sc, spec = comprehensive_fapid(dur)
         arrays = replicate(pack_runs([spec]), n)
         run_packed(arrays, sc.simulation, record=False)
-        dt = _best(lambda arrays=arrays, sim=sc.simulation: run_packed(arrays, sim, record=False), repeats)
+        dt = best_time(lambda arrays=arrays, sim=sc.simulation: run_packed(arrays, sim, record=False), repeats)
         rates[str(n)] = n * sc.simulation.n_steps / dt
         # C on one core: a 1,000 slice of the batch is enough for its (size-independent) rate
         m = min(n, 1_000)
         sub = {k: (v if k in ("bank", "refs") else v[:m]) for k, v in arrays.items()}
-        dt_c = _best(lambda sub=sub, sim=sc.simulation: run_c(sub, sim), repeats)
+        dt_c = best_time(lambda sub=sub, sim=sc.simulation: run_c(sub, sim), repeats)
         c_rates[str(n)] = m * sc.simulation.n_steps / dt_c
         durations[str(n)] = dur
     res["closed_loop_steps_per_s"] = rates

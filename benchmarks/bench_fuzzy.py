@@ -8,13 +8,13 @@ machines are shared and noisy, so compare the ratios of one run, never assert ti
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 from numba import njit
 
 from auvtrack.fuzzy import Gaussian, table1
 from auvtrack.fuzzy.compiled import eval_exact_many, eval_table_many, fuzzy_eval
+from benchmarks.timing import best_time
 
 
 # no cache=True: a cached caller is not recompiled when compiled.py changes (numba tracks only its own file)
@@ -32,15 +32,6 @@ def _exact_loop(bank, e, ec):
     for n in range(e.shape[0]):
         acc += fuzzy_eval(bank, 0, e[n], ec[n], False)
     return acc
-
-
-def _best(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def _skfuzzy_sim(system):
@@ -100,18 +91,18 @@ def run(quick: bool = False) -> dict:
     kp.evaluate(0.1, 0.2)
 
     res: dict = {"n_pairs": n, "resolution": kp.resolution, "table_size": 121}
-    res["fuzzy_exact_us_per_pair"] = _best(lambda: eval_exact_many(bank, 0, e, ec, out), repeat) / n * 1e6
-    res["fuzzy_exact_loop_us_per_pair"] = _best(lambda: _exact_loop(bank, e, ec), repeat) / n * 1e6
-    res["fuzzy_table_us_per_pair"] = _best(lambda: eval_table_many(bank, 0, e, ec, out), repeat) / n * 1e6
-    res["fuzzy_table_loop_us_per_pair"] = _best(lambda: _table_loop(bank, e, ec), repeat) / n * 1e6
+    res["fuzzy_exact_us_per_pair"] = best_time(lambda: eval_exact_many(bank, 0, e, ec, out), repeat) / n * 1e6
+    res["fuzzy_exact_loop_us_per_pair"] = best_time(lambda: _exact_loop(bank, e, ec), repeat) / n * 1e6
+    res["fuzzy_table_us_per_pair"] = best_time(lambda: eval_table_many(bank, 0, e, ec, out), repeat) / n * 1e6
+    res["fuzzy_table_loop_us_per_pair"] = best_time(lambda: _table_loop(bank, e, ec), repeat) / n * 1e6
     m = 2000 if quick else 10000
 
     def single():
         for k in range(m):
             kp.evaluate(e[k], ec[k])
 
-    res["fuzzy_evaluate_scalar_us_per_call"] = _best(single, repeat) / m * 1e6
-    res["fuzzy_evaluate_array_us_per_pair"] = _best(lambda: kp.evaluate(e, ec), repeat) / n * 1e6
+    res["fuzzy_evaluate_scalar_us_per_call"] = best_time(single, repeat) / m * 1e6
+    res["fuzzy_evaluate_array_us_per_pair"] = best_time(lambda: kp.evaluate(e, ec), repeat) / n * 1e6
 
     try:
         sim = _skfuzzy_sim(kp)
@@ -127,7 +118,7 @@ def run(quick: bool = False) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             sk()
-            res["skfuzzy_us_per_call"] = _best(sk, 1 if quick else 2) / n_ext * 1e6
+            res["skfuzzy_us_per_call"] = best_time(sk, 1 if quick else 2) / n_ext * 1e6
     except ImportError:
         res["skfuzzy_us_per_call"] = float("nan")
     try:
@@ -140,7 +131,7 @@ def run(quick: bool = False) -> dict:
                 fs.Mamdani_inference([o])
 
         sp()
-        res["simpful_us_per_call"] = _best(sp, 1 if quick else 2) / n_ext * 1e6
+        res["simpful_us_per_call"] = best_time(sp, 1 if quick else 2) / n_ext * 1e6
     except ImportError:
         res["simpful_us_per_call"] = float("nan")
     ex = res["fuzzy_exact_us_per_pair"]
