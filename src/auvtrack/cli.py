@@ -244,6 +244,15 @@ def tune(
         typer.echo(f"wrote {path}")
 
 
+def _mount_campaign() -> None:
+    from auvtrack.cli_campaign import campaign_command
+
+    app.command(name="campaign")(campaign_command)
+
+
+_mount_campaign()
+
+
 @app.command(name="list")
 def list_scenarios() -> None:
     """List the scenario files shipped with the package."""

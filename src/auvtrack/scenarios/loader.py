@@ -35,7 +35,11 @@ def _package_file(name: str) -> Path | None:
 def shipped_scenarios() -> list[str]:
     """Names of the scenario files shipped with the package (``paper/...``)."""
     root = Path(str(resources.files("auvtrack.scenarios")))
-    return sorted(str(p.relative_to(root).with_suffix("")) for p in root.rglob("*.toml") if p.stem != "controllers")
+    return sorted(
+        str(p.relative_to(root).with_suffix(""))
+        for p in root.rglob("*.toml")
+        if p.stem != "controllers" and "campaigns" not in p.relative_to(root).parts
+    )
 
 
 def _read_toml(source: str | Path) -> tuple[dict[str, Any], str]:

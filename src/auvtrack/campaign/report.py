@@ -1,0 +1,298 @@
+"""Summaries, paired bootstrap comparisons and figures of a finished (or partial) campaign.
+
+Statistics of a metric are over the runs that did not fail (``failed`` rows are counted in the failure rate
+instead, since their metrics stop at the divergence or do not exist). The comparison of two controllers A and B
+is paired: on every run index where neither failed, ``d_i = metric_A(i) - metric_B(i)`` (same sampled vehicle and
+sea, common random numbers), and the 95 % confidence interval of the mean of ``d`` is the percentile bootstrap
+over runs, with its own seed derived from the campaign seed, the pair and the metric (repeatable).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zlib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvtrack.campaign.runner import (
+    CHUNK_DIR,
+    RESULTS,
+    CampaignPlan,
+    build_specs,
+    chunk_path,
+    finished_chunks,
+    plan_from_directory,
+    primary_metric,
+)
+from auvtrack.errors import ConfigError
+from auvtrack.io import atomic_write, atomic_write_text
+
+PERCENTILES = (5, 25, 50, 75, 95)
+
+
+def load_results(directory: str | Path) -> Any:
+    """The campaign table of ``directory``: ``results.parquet``, or the finished chunks of an unfinished campaign.
+
+    ``df.attrs["complete"]`` tells which.
+    """
+    import pandas as pd
+
+    directory = Path(directory)
+    if (directory / RESULTS).is_file():
+        df = pd.read_parquet(directory / RESULTS)
+        df.attrs["complete"] = True
+        return df
+    done = sorted(finished_chunks(directory))
+    if not (directory / CHUNK_DIR).is_dir() or not done:
+        raise ConfigError("directory", str(directory), "holds no campaign results (no results.parquet or chunks)")
+    df = pd.concat([pd.read_parquet(chunk_path(directory, k)) for k in done], ignore_index=True)
+    df.attrs["complete"] = False
+    return df
+
+
+def bootstrap_paired_difference(
+    a: np.ndarray, b: np.ndarray, *, n_boot: int = 2000, seed: int | np.random.SeedSequence = 0, level: float = 0.95
+) -> tuple[float, float, float]:
+    """Mean of ``a - b`` over paired samples and its percentile-bootstrap confidence interval.
+
+    Parameters
+    ----------
+    a, b : ndarray (n,)
+        Paired values (same run index); pairs with a non-finite member are dropped.
+    n_boot : int
+        Bootstrap resamples.
+    seed : int or SeedSequence
+        Seed of the resampling (same seed, same interval).
+    level : float
+        Confidence level.
+
+    Returns
+    -------
+    (mean, low, high) : floats (NaN if no pair is left)
+    """
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    d = d[np.isfinite(d)]
+    n = d.size
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    means = np.empty(n_boot)
+    block = max(1, 2_000_000 // n)  # bound the index matrix to ~16 MB
+    for start in range(0, n_boot, block):
+        stop = min(n_boot, start + block)
+        means[start:stop] = d[rng.integers(0, n, size=(stop - start, n))].mean(axis=1)
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(means, [alpha, 1.0 - alpha])
+    return float(d.mean()), float(lo), float(hi)
+
+
+def _pair_seed(seed: int, a: str, b: str, metric: str) -> np.random.SeedSequence:
+    return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(f"{a}|{b}|{metric}".encode()),))
+
+
+def summarize(
+    df: Any, controllers: Sequence[str], metrics: Sequence[str], *, seed: int = 0, n_boot: int = 2000
+) -> dict[str, Any]:
+    """Per-controller statistics and paired differences of a campaign table.
+
+    Returns
+    -------
+    dict
+        ``{"runs": int, "controllers": {name: {"runs", "failed", "failure_rate", "metrics": {metric: {"mean",
+        "std", "p5", "p25", "p50", "p75", "p95", "max"}}}}, "paired": [{"a", "b", "metric", "pairs", "mean_diff",
+        "ci_low", "ci_high"}]}`` where ``mean_diff`` is the mean of ``a - b`` (negative: ``a`` has the smaller
+        metric, i.e. tracks better for an error metric). Statistics use non-failed runs (module doc).
+    """
+    out: dict[str, Any] = {"runs": int(df["run"].nunique()), "controllers": {}, "paired": []}
+    wide: dict[str, Any] = {}
+    for name in controllers:
+        rows = df[df["controller"] == name].set_index("run").sort_index()
+        ok = rows[~rows["failed"]]
+        stats: dict[str, Any] = {}
+        for m in metrics:
+            v = ok[m].to_numpy(dtype=float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                pct = np.percentile(v, PERCENTILES)
+                stats[m] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
+                            **{f"p{p}": float(x) for p, x in zip(PERCENTILES, pct, strict=True)},
+                            "max": float(v.max())}  # fmt: skip
+            else:
+                stats[m] = dict.fromkeys(["mean", "std", *(f"p{p}" for p in PERCENTILES), "max"], math.nan)
+        n = len(rows)
+        n_failed = int(rows["failed"].sum())
+        out["controllers"][name] = {
+            "runs": n,
+            "failed": n_failed,
+            "diverged": int(rows["diverged"].sum()),
+            "failure_rate": n_failed / n if n else math.nan,
+            "metrics": stats,
+        }
+        wide[name] = rows[metrics].where(~rows["failed"])  # failed runs drop out of the pairs
+    for i, a in enumerate(controllers):
+        for b in controllers[i + 1 :]:
+            joined = wide[a].add_suffix("_a").join(wide[b].add_suffix("_b"), how="inner")
+            for m in metrics:
+                va, vb = joined[f"{m}_a"].to_numpy(float), joined[f"{m}_b"].to_numpy(float)
+                pairs = int(np.sum(np.isfinite(va - vb)))
+                mean, lo, hi = bootstrap_paired_difference(va, vb, n_boot=n_boot, seed=_pair_seed(seed, a, b, m))
+                out["paired"].append(
+                    {"a": a, "b": b, "metric": m, "pairs": pairs, "mean_diff": mean, "ci_low": lo, "ci_high": hi}
+                )
+    return out
+
+
+def print_summary(summary: dict[str, Any], console: Any = None, title: str = "campaign") -> None:
+    """Print a summary from :func:`summarize` as rich tables."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = console or Console()
+    ctrls = summary["controllers"]
+    metrics = list(next(iter(ctrls.values()))["metrics"]) if ctrls else []
+    t = Table(title=f"{title}: {summary['runs']} runs per controller (statistics over runs that did not fail)")
+    for col in ("controller", "metric", "mean", "std", "p5", "p50", "p95", "max", "failure rate"):
+        t.add_column(col, justify="left" if col in ("controller", "metric") else "right")
+    for name, c in ctrls.items():
+        for j, m in enumerate(metrics):
+            s = c["metrics"][m]
+            rate = f"{100 * c['failure_rate']:.2f}% ({c['failed']})" if j == 0 else ""
+            t.add_row(name if j == 0 else "", m, *(f"{s[k]:.4g}" for k in ("mean", "std", "p5", "p50", "p95", "max")),
+                      rate)  # fmt: skip
+        t.add_section()
+    console.print(t)
+    p = Table(title="paired differences A - B on the same runs (bootstrap 95% CI of the mean)")
+    for col in ("A", "B", "metric", "pairs", "mean A - B", "95% CI", "verdict"):
+        p.add_column(col, justify="left" if col in ("A", "B", "metric", "verdict") else "right")
+    for r in summary["paired"]:
+        lo, hi = r["ci_low"], r["ci_high"]
+        verdict = "A lower" if hi < 0 else "B lower" if lo > 0 else "no significant difference"
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            verdict = "-"
+        p.add_row(r["a"], r["b"], r["metric"], str(r["pairs"]), f"{r['mean_diff']:.4g}", f"[{lo:.4g}, {hi:.4g}]",
+                  verdict)  # fmt: skip
+    console.print(p)
+
+
+# ------------------------------------------------------------------ figures
+def plot_distributions(df: Any, controllers: Sequence[str], metrics: Sequence[str]):
+    """Box plots of each metric by controller over the runs that did not fail (one panel per metric)."""
+    from matplotlib.figure import Figure
+
+    n = len(metrics)
+    fig = Figure(figsize=(max(4.0, 1.3 * len(controllers)) * min(n, 3), 3.6 * math.ceil(n / 3)), layout="constrained")
+    axes = fig.subplots(math.ceil(n / 3), min(n, 3), squeeze=False).ravel()
+    for ax, m in zip(axes, metrics, strict=False):
+        data = []
+        for name in controllers:
+            v = df.loc[(df["controller"] == name) & ~df["failed"], m].to_numpy(float)
+            data.append(v[np.isfinite(v)])
+        ax.boxplot(data, tick_labels=list(controllers), showfliers=True)
+        ax.set_title(m)
+        ax.grid(alpha=0.3)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig
+
+
+def worst_runs(df: Any, controller: str, metric: str, k: int = 1) -> Any:
+    """The ``k`` worst rows of ``controller``: diverged runs first, then the largest ``metric`` (invalid skipped)."""
+    rows = df[(df["controller"] == controller) & ~df["invalid"]].copy()
+    rows["_rank"] = np.where(rows["diverged"], np.inf, rows[metric].to_numpy(float))
+    rows["_rank"] = rows["_rank"].fillna(np.inf)
+    return rows.sort_values(["_rank", "run"], ascending=[False, True]).head(k).drop(columns="_rank")
+
+
+def parameters_of(row: Any, df_columns: Sequence[str]) -> dict[str, float]:
+    """The sampled parameters recorded in a results row (columns ``vehicle.*``, ``initial.*``, ...)."""
+    prefixes = ("vehicle.", "initial.", "waves.", "scenario.")
+    return {c: float(row[c]) for c in df_columns if c.startswith(prefixes)}
+
+
+def resimulate(plan: CampaignPlan, params: dict[str, float]) -> list[Any]:
+    """Re-run one sampled parameter set for every controller with recording on: a list of Results."""
+    from auvtrack.sim.runner import run_batch_specs
+
+    return run_batch_specs(build_specs(plan, params), plan.scenario.simulation, record=True)
+
+
+def plot_run(results: Sequence[Any], title: str = ""):
+    """Trajectories of one run under each controller: path in the x-y plane, depth, surge speed, heading error."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 7), layout="constrained")
+    (a1, a2), (a3, a4) = fig.subplots(2, 2)
+    ref = results[0]
+    a1.plot(ref["x_ref"], ref["y_ref"], "k--", lw=1, label="reference")
+    a2.plot(ref.time, ref["z_ref"], "k--", lw=1, label="reference")
+    a3.plot(ref.time, ref["u_ref"], "k--", lw=1, label="reference")
+    for r in results:
+        tag = f"{r.label}{' (diverged)' if r.diverged else ''}"
+        a1.plot(r["x"], r["y"], lw=1.2, label=tag)
+        a2.plot(r.time, r["z"], lw=1.2, label=tag)
+        a3.plot(r.time, r["u"], lw=1.2, label=tag)
+        a4.plot(r.time, np.degrees(r["e_heading"]), lw=1.2, label=tag)
+    a1.set(xlabel="x [m]", ylabel="y [m]", title="path")
+    a2.set(xlabel="t [s]", ylabel="z [m] (down)", title="depth")
+    a2.invert_yaxis()
+    a3.set(xlabel="t [s]", ylabel="u [m/s]", title="surge speed")
+    a4.set(xlabel="t [s]", ylabel="heading error [deg]", title="heading error")
+    for ax in (a1, a2, a3, a4):
+        ax.grid(alpha=0.3)
+    a1.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _save(fig, path: Path) -> Path:
+    return atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110))
+
+
+def report(directory: str | Path, *, console: Any = None, figures: bool = True) -> dict[str, Any]:
+    """Summarize a campaign directory, print it, and draw its figures (PNG) into the directory.
+
+    Writes ``summary.json``, ``distributions.png`` (box plots of the campaign's metrics) and, per controller, its
+    ``campaign.worst_cases`` worst runs re-simulated from their recorded parameters with recording on
+    (``worst_<controller>_run<i>.png``, every controller on that run). Returns ``{"summary", "figures",
+    "worst"}`` where ``worst`` lists, per re-simulated run, the recorded and the re-simulated metric.
+    """
+    from rich.console import Console
+
+    console = console or Console()
+    directory = Path(directory)
+    plan = plan_from_directory(directory)
+    c = plan.campaign
+    df = load_results(directory)
+    metrics = list(c.metrics) or [primary_metric(plan)]
+    summary = summarize(df, c.controllers, metrics, seed=c.seed, n_boot=c.bootstrap)
+    summary["complete"] = bool(df.attrs.get("complete", False))
+    summary["spec_hash"] = plan.spec_hash
+    if not summary["complete"]:
+        console.print(f"[yellow]campaign incomplete: {len(finished_chunks(directory))} of {c.n_chunks} chunks[/]")
+    print_summary(summary, console, title=c.name)
+    written: list[Path] = []
+    worst: list[dict[str, Any]] = []
+    if figures:
+        written.append(_save(plot_distributions(df, c.controllers, metrics), directory / "distributions.png"))
+        m0 = metrics[0]
+        for name in c.controllers:
+            for _, row in worst_runs(df, name, m0, c.worst_cases).iterrows():
+                run = int(row["run"])
+                results = resimulate(plan, parameters_of(row, df.columns))
+                mine = results[c.controllers.index(name)]
+                again = float(mine.summary.get(m0, math.nan)) if m0 != "rms_tracking_3d" else float(
+                    math.hypot(mine.summary["rms_lateral_error"], mine.summary["rms_e_depth"]))  # fmt: skip
+                worst.append({"controller": name, "run": run, "metric": m0, "recorded": float(row[m0]),
+                              "resimulated": again, "diverged": bool(row["diverged"])})  # fmt: skip
+                fig = plot_run(results, title=f"{c.name}: worst run of {name} by {m0} (run {run})")
+                written.append(_save(fig, directory / f"worst_{name}_run{run}.png"))
+    summary["worst"] = worst
+    atomic_write_text(directory / "summary.json", json.dumps(summary, indent=1, default=str))
+    for p in written:
+        console.print(f"wrote {p}")
+    return {"summary": summary, "figures": written, "worst": worst}
