@@ -91,7 +91,9 @@ def test_batch_equals_single_exactly():
         assert b.label == alone.label
         assert np.array_equal(b.states, alone.states)
         assert np.array_equal(b.signals, alone.signals)
-        assert b.summary == alone.summary
+        assert b.summary.keys() == alone.summary.keys()
+        for k, v in b.summary.items():  # NaN (no path: no position error) must match NaN
+            assert v == alone.summary[k] or (v != v and alone.summary[k] != alone.summary[k]), k
     # the runs really differ (so the comparison is not vacuous)
     assert not np.array_equal(batch[0].states, batch[3].states)
     assert not np.array_equal(batch[0].states, batch[1].states)
@@ -114,3 +116,12 @@ def test_summary_saturation_fraction():
     at_limit = float(np.mean(np.abs(res["tau_u"]) >= 700.0))
     assert at_limit > 0.5
     assert res.summary["saturated_tau_u"] == pytest.approx(at_limit, abs=0.01)
+
+
+def test_position_errors_are_nan_without_a_path_and_finite_with_one():
+    import auvtrack
+
+    speed = auvtrack.simulate("paper/speed", "PID", overrides={"simulation.duration": 5.0})
+    horizontal = auvtrack.simulate("paper/horizontal", "PID", overrides={"simulation.duration": 5.0})
+    assert np.isnan(speed.summary["rms_position_error"]) and np.isnan(speed.summary["rms_lateral_error"])
+    assert np.isfinite(horizontal.summary["rms_position_error"]) and horizontal.summary["rms_position_error"] > 0

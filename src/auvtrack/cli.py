@@ -130,24 +130,17 @@ def reproduce(
 
 
 def _draw_reproduce_figures(outcomes, fig_dir: Path) -> None:
+    from auvtrack.fuzzy import table1
+    from auvtrack.model import paper_auv
     from auvtrack.plots.experiments import plot_experiment
+    from auvtrack.plots.fuzzy import plot_control_surfaces, plot_membership
+    from auvtrack.plots.stability import plot_surge_time_constant
 
     for o in outcomes:
         _save_figure(plot_experiment(o), fig_dir / f"{o.scenario.name}.png")
-    try:
-        from auvtrack.control.bank import default_bank  # noqa: F401
-        from auvtrack.fuzzy import table1
-        from auvtrack.plots.fuzzy import plot_control_surfaces, plot_membership
-    except ImportError:  # the fuzzy figures need the fuzzy engine
-        return
     systems = table1()
     _save_figure(plot_membership(systems[0]), fig_dir / "membership_functions.png")
     _save_figure(plot_control_surfaces(systems), fig_dir / "control_surfaces.png")
-    try:
-        from auvtrack.model import paper_auv
-        from auvtrack.plots.stability import plot_surge_time_constant
-    except ImportError:
-        return
     _save_figure(plot_surge_time_constant(paper_auv()), fig_dir / "surge_time_constant.png")
 
 

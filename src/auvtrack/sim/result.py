@@ -28,8 +28,12 @@ from auvtrack.sim.kernel import (
 )
 
 
-def summarize_accumulators(acc: np.ndarray, ts: float) -> dict[str, float]:
-    """Metrics from the kernel's accumulators of one run (RMS errors, IAE, effort, saturation fractions)."""
+def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True) -> dict[str, float]:
+    """Metrics from the kernel's accumulators of one run (RMS errors, IAE, effort, saturation fractions).
+
+    ``tracks_path=False`` (a run without a reference path) reports the position errors as NaN: they would be
+    distances to the origin.
+    """
     n = max(acc[A_STEPS], 1.0)
     out: dict[str, float] = {}
     for i, loop in enumerate(LOOP_NAMES):
@@ -38,9 +42,10 @@ def summarize_accumulators(acc: np.ndarray, ts: float) -> dict[str, float]:
     for i, name in enumerate(("tau_u", "tau_q", "tau_r")):
         out[f"effort_{name}"] = float(acc[A_EFFORT + i])
         out[f"saturated_{name}"] = float(acc[A_SAT + i] / n)
-    out["rms_position_error"] = float(np.sqrt(acc[A_POS_SSE] / n))
-    out["max_position_error"] = float(acc[A_POS_MAX])
-    out["rms_lateral_error"] = float(np.sqrt(acc[A_LAT_SSE] / n))
+    nan = float("nan")
+    out["rms_position_error"] = float(np.sqrt(acc[A_POS_SSE] / n)) if tracks_path else nan
+    out["max_position_error"] = float(acc[A_POS_MAX]) if tracks_path else nan
+    out["rms_lateral_error"] = float(np.sqrt(acc[A_LAT_SSE] / n)) if tracks_path else nan
     out["diverged"] = bool(acc[A_DIVERGED])
     out["simulated_time"] = float(acc[A_STEPS] * ts)
     return out

@@ -70,6 +70,7 @@ class RunSpec:
     waves: Waves = field(default_factory=Waves)
     guidance: Guidance = field(default_factory=Guidance)
     config: dict[str, Any] = field(default_factory=dict)
+    tracks_path: bool = False  # the reference has a path (x_ref, y_ref): position errors are meaningful
 
 
 def _uses_fuzzy(autopilot: Autopilot) -> bool:
@@ -143,7 +144,7 @@ def run_batch_specs(specs: Sequence[RunSpec], sim: Simulation, record: bool = Tr
             time=time,
             states=rec_s[i],
             signals=rec_g[i],
-            summary=summarize_accumulators(acc[i], sim.sample_time),
+            summary=summarize_accumulators(acc[i], sim.sample_time, s.tracks_path),
             config={**s.config, "simulation": sim.model_dump(), "autopilot": s.autopilot.model_dump()},
         )
         for i, s in enumerate(specs)
