@@ -84,17 +84,10 @@ def _metrics(acc_row: np.ndarray, ts: float) -> dict[str, Any]:
 # ------------------------------------------------------------------ the plan: base scenario and runs
 def resolve_scenario_data(campaign: Campaign) -> dict[str, Any]:
     """The base scenario's raw data with the campaign's overrides applied and its controller library merged."""
-    from auvtrack.scenarios.loader import _merge, _read_toml, apply_overrides
+    from auvtrack.scenarios.loader import apply_overrides, merge_controller_library, read_toml
 
-    data, _ = _read_toml(campaign.scenario)
-    data = apply_overrides(data, campaign.overrides)
-    lib = data.pop("controllers_from", None)
-    if lib is not None:
-        if not isinstance(lib, str):
-            raise ConfigError("controllers_from", lib, "must be a string")
-        lib_data, _ = _read_toml(lib)
-        data["controllers"] = _merge(lib_data.get("controllers", {}), data.get("controllers", {}))
-    return data
+    data, _ = read_toml(campaign.scenario)
+    return merge_controller_library(apply_overrides(data, campaign.overrides))
 
 
 @dataclass

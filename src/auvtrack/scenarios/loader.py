@@ -42,7 +42,8 @@ def shipped_scenarios() -> list[str]:
     )
 
 
-def _read_toml(source: str | Path) -> tuple[dict[str, Any], str]:
+def read_toml(source: str | Path) -> tuple[dict[str, Any], str]:
+    """Raw data and path of a scenario file (a path, or a shipped name such as ``paper/speed``)."""
     path = Path(source)
     if not path.is_file():
         packaged = _package_file(str(source))
@@ -99,22 +100,27 @@ def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterabl
     return out
 
 
-def scenario_from_dict(data: Mapping[str, Any], origin: str = "scenario") -> Scenario:
-    """Validate raw scenario data (after merging its controller library)."""
+def merge_controller_library(data: Mapping[str, Any]) -> dict[str, Any]:
+    """Raw scenario data with its ``controllers_from`` library merged under its own ``[controllers]``."""
     data = dict(data)
     lib = data.pop("controllers_from", None)
     if lib is not None:
         if not isinstance(lib, str):
             raise ConfigError("controllers_from", lib, "must be a string")
-        lib_data, _ = _read_toml(lib)
+        lib_data, _ = read_toml(lib)
         data["controllers"] = _merge(lib_data.get("controllers", {}), data.get("controllers", {}))
-    return Scenario(**data)
+    return data
+
+
+def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
+    """Validate raw scenario data (after merging its controller library)."""
+    return Scenario(**merge_controller_library(data))
 
 
 def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Scenario:
     """Read, override and validate a scenario file (path or shipped name such as ``"paper/speed"``)."""
-    data, origin = _read_toml(source)
-    return scenario_from_dict(apply_overrides(data, overrides), origin)
+    data, _ = read_toml(source)
+    return scenario_from_dict(apply_overrides(data, overrides))
 
 
 def scenario_runs(
