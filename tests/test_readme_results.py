@@ -1,0 +1,36 @@
+"""The results table in the README is what the code measures (so the README cannot drift from the code)."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+from auvtrack.experiments import run_experiment
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+NAMES = {"speed": "speed", "depth": "depth", "horizontal": "horizontal", "comprehensive": "comprehensive",
+         "added mass x1.2": "added_mass", "waves": "waves"}  # fmt: skip
+
+
+def _rows():
+    text = README.read_text()
+    table = text.split("<!-- RESULTS-TABLE -->")[1].split("<!-- /RESULTS-TABLE -->")[0]
+    rows, experiment = [], None
+    for line in table.strip().splitlines()[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if cells[0]:
+            experiment = NAMES[re.sub(r" \(.*$", "", cells[0])]
+        rows.append((experiment, cells[1], float(cells[2]), float(cells[3]), float(cells[4])))
+    return rows
+
+
+@pytest.mark.parametrize("experiment", sorted(set(NAMES.values())))
+def test_readme_table_matches_a_fresh_run(experiment):
+    rows = [r for r in _rows() if r[0] == experiment]
+    outcome = run_experiment(f"paper/{experiment}")
+    assert [r[1] for r in rows] == list(outcome.table)
+    for _, controller, rmse, nrmse, paper in rows:
+        measured = outcome.table[controller]
+        assert rmse == pytest.approx(measured["rmse"], rel=2e-3), controller
+        assert nrmse == pytest.approx(measured["nrmse"], abs=6e-4), controller
+        assert paper == outcome.scenario.paper_nrmse[controller]
