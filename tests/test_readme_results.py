@@ -34,3 +34,13 @@ def test_readme_table_matches_a_fresh_run(experiment):
         assert rmse == pytest.approx(measured["rmse"], rel=2e-3), controller
         assert nrmse == pytest.approx(measured["nrmse"], abs=6e-4), controller
         assert paper == outcome.scenario.paper_nrmse[controller]
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    block = README.read_text().split("```python\n")[1].split("```")[0]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)  # the example as a user would paste it
+    assert (tmp_path / "depth_fapid.parquet").is_file()
+    assert namespace["xdot"].shape == (10,) and namespace["A"].shape == (10, 10)
+    assert len(namespace["runs"]) == 3
