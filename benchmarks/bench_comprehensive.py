@@ -18,7 +18,7 @@ import numpy as np
 from benchmarks.timing import best_time
 
 SINGLE_DURATION = 1000.0  # s: 20,000 samples
-BATCH_DURATIONS = {1_000: 30.0, 100_000: 5.0}
+BATCH_DURATIONS = {1_000: 30.0, 100_000: 30.0}  # the same run length, so the batches differ only in size
 
 
 def replicate(arrays: dict, n: int, seed: int = 0) -> dict:

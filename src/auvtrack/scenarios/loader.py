@@ -15,13 +15,15 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from auvtrack.errors import ConfigError
 from auvtrack.scenarios.schema import Scenario
-from auvtrack.sim.runner import RunSpec, sample_references
+
+if TYPE_CHECKING:
+    from auvtrack.sim.runner import RunSpec
 
 PAPER_EXPERIMENTS = ("speed", "depth", "horizontal", "comprehensive", "added_mass", "waves")
 
@@ -131,6 +133,8 @@ def scenario_runs(
     With ``check_stability`` (default) every PID/FAPID loop must pass the exact vertex test of its reachable
     gains (:func:`auvtrack.control.certification.require_stable`), else :class:`ConfigError`.
     """
+    from auvtrack.sim.runner import RunSpec, sample_references  # not at the top: sim.runner imports the schema
+
     names = list(controllers) if controllers is not None else list(scenario.compare)
     reference = sample_references(scenario.reference, scenario.simulation)
     plant, nominal = scenario.vehicle.build(), scenario.vehicle.nominal()
