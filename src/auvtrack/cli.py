@@ -226,7 +226,15 @@ def tune(
     for f in families:
         if f not in ("FLC", "FAPID"):
             _fail(f"--family: must be FLC or FAPID (got {f!r})")
-    results = tuning.tune_all(families)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    with Progress(
+        TextColumn("[bold]tuning"), BarColumn(), TextColumn("{task.completed}/{task.total} candidates"),
+        TimeRemainingColumn(), console=_console(),
+    ) as progress:  # fmt: skip
+        total = len(families) * len(tuning.TUNING_CASES) * (tuning.N_SOBOL + tuning.N_REFINE)
+        task = progress.add_task("tuning", total=total)
+        results = tuning.tune_all(families, progress=lambda n: progress.advance(task, n))
     text = tuning.tuned_section(results)
     typer.echo(text)
     if write:
