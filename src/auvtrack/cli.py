@@ -226,6 +226,8 @@ def tune(
     for f in families:
         if f not in ("FLC", "FAPID"):
             _fail(f"--family: must be FLC or FAPID (got {f!r})")
+    if write and sorted(families) != ["FAPID", "FLC"]:
+        _fail(f"--write rewrites the whole tuned section (FLC and FAPID): drop --family (got {families})")
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     with Progress(
