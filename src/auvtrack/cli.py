@@ -37,6 +37,11 @@ def _console():
     return Console(stderr=False, width=max(width, 110))
 
 
+def _check_out(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        _fail(f"--out: not a directory (got '{out}')")
+
+
 def _save_figure(fig, path: Path) -> Path:
     from auvtrack.io import atomic_write
 
@@ -95,6 +100,7 @@ def reproduce(
         _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
     if fmt not in ("parquet", "csv"):
         _fail(f"--format: must be parquet or csv (got {fmt!r})")
+    _check_out(out)
     scenarios = [load_scenario(f"paper/{n}") for n in names]  # validate everything before running anything
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -160,6 +166,7 @@ def run(
 
     if fmt not in ("parquet", "csv"):
         _fail(f"--format: must be parquet or csv (got {fmt!r})")
+    _check_out(out)
     sc = load_scenario(scenario, sets)
     for c in controller or []:
         if c not in sc.controllers:
@@ -272,6 +279,12 @@ def main() -> None:
     except ConfigError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)
+    except KeyboardInterrupt:
+        typer.echo("interrupted (finished files are complete; nothing is half-written)", err=True)
+        sys.exit(130)
+    except OSError as exc:  # e.g. --out names a file, or the disk is full
+        typer.echo(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), err=True)
+        sys.exit(1)
 
 
 if __name__ == "__main__":
