@@ -6,6 +6,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from hypothesis import settings
+
+# CI runs on two shared, noisy cores: no per-example deadline, and a fixed example sequence so that a red run can be
+# reproduced (property tests still explore hundreds of inputs).
+settings.register_profile("auvtrack", deadline=None, derandomize=True)
+settings.load_profile("auvtrack")
 
 # the benchmarks package (benchmarks/pure_python.py is a test reference too) lives beside tests/
 _ROOT = str(Path(__file__).resolve().parent.parent)
