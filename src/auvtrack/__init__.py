@@ -15,12 +15,8 @@ __all__ = ["Result", "__version__", "simulate", "simulate_all"]
 
 
 def __getattr__(name: str) -> Any:
-    if name in ("simulate", "simulate_all"):
-        from auvtrack.sim import simulate as _sim
+    if name in ("simulate", "simulate_all", "Result"):
+        import importlib
 
-        return getattr(_sim, name)
-    if name == "Result":
-        from auvtrack.sim.result import Result
-
-        return Result
+        return getattr(importlib.import_module("auvtrack.sim"), name)
     raise AttributeError(f"module 'auvtrack' has no attribute {name!r}")
