@@ -62,3 +62,14 @@ def test_killed_worker_chunks_are_retried_and_every_run_is_there_once(client, tm
     local = run_campaign(c, tmp_path / "local", progress=False)
     pd.testing.assert_frame_equal(local.results, df, check_exact=True)
     assert killed[0] not in client.run(os.getpid).values()  # the worker really died (the nanny restarted it)
+
+
+def test_scheduler_address_and_dask_local_paths_give_the_same_numbers(client, tmp_path):
+    """`--scheduler tcp://...` (an existing cluster, by address) and `--dask-local N` (a cluster of our own)."""
+    c = _campaign(runs=8)
+    local = run_campaign(c, tmp_path / "local", progress=False)
+    by_address = run_campaign(c, tmp_path / "addr", scheduler=client.scheduler.address, progress=False)
+    own = run_campaign(c, tmp_path / "own", dask_local=2, progress=False)
+    assert client.scheduler.address.startswith("tcp://127.0.0.1:")
+    pd.testing.assert_frame_equal(local.results, by_address.results, check_exact=True)
+    pd.testing.assert_frame_equal(local.results, own.results, check_exact=True)
