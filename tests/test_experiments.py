@@ -119,3 +119,14 @@ def test_summary_json_in_process(outcomes):
     # tau63 is defined for the step experiments only
     assert all(c["tau63"] is None for c in waves["controllers"].values())
     assert all(isinstance(c["tau63"], float) for c in s["experiments"][0]["controllers"].values())
+
+
+@pytest.mark.parametrize("name", ["horizontal", "comprehensive", "waves"])
+def test_kernel_accumulates_the_paper_tracked_error_without_trajectories(name):
+    """The metrics-only accumulators (used by campaigns) equal the RMSE of the recorded tracked error."""
+    from auvtrack.experiments import run_experiment
+
+    outcome = run_experiment(f"paper/{name}")
+    key = "rms_cross_track" if outcome.scenario.metric == "cross_track" else "rms_tracking_3d"
+    for ctrl, r in outcome.results.items():
+        assert r.summary[key] == pytest.approx(outcome.table[ctrl]["rmse"], rel=1e-12, abs=1e-12), ctrl

@@ -37,10 +37,11 @@ enum { S_I, S_EPREV, S_EC, S_YPREV, S_DY, S_INIT, S_UPREV, S_KP, S_KI, S_KD, S_R
 /* kernel (sim/kernel.py) */
 enum { L_SPEED, L_DEPTH, L_PITCH, L_HEADING, N_LOOPS };
 enum { R_U, R_Z, R_X, R_Y, R_PSI, R_THETA, N_REF };
-enum { G_MODE, G_MIN_DIST, N_GUID };
+enum { G_MODE, G_MIN_DIST, G_PATH_KIND, G_PATH_X0, G_PATH_Y0, G_PATH_AMP, G_PATH_WL, N_GUID };
+enum { PATH_NONE, PATH_LINE, PATH_SINUSOID, PATH_PULSE };
 #define GUIDE_PURSUIT 1
 enum { A_SSE = 0, A_IAE = 4, A_EFFORT = 8, A_SAT = 11, A_STEPS = 14, A_DIVERGED, A_DIV_STEP, A_POS_SSE,
-       A_POS_MAX, A_LAT_SSE, N_ACC };
+       A_POS_MAX, A_LAT_SSE, A_XT_SSE, A_3D_SSE, N_ACC };
 #define MAX_SPEED 50.0
 #define MAX_RATE 20.0
 #define PI 3.141592653589793
@@ -55,6 +56,17 @@ static inline double fmin_(double a, double b) { return a < b ? a : b; }
 static inline double fmax_(double a, double b) { return a > b ? a : b; }
 static inline double clamp(double x, double lo, double hi) { return fmin_(fmax_(x, lo), hi); }
 static inline double wrap_angle(double a) { return a - 2.0 * PI * ceil((a - PI) / (2.0 * PI)); }
+
+/* lateral position f(x) of the reference path (auvtrack.guidance.paths.path_offset) */
+static inline double path_offset(const double *g, double x) {
+    int kind = (int)g[G_PATH_KIND];
+    if (kind == PATH_NONE) return 0.0;
+    if (kind == PATH_LINE) return g[G_PATH_Y0];
+    double phase = fmax_(x - g[G_PATH_X0], 0.0) / g[G_PATH_WL];
+    if (kind == PATH_SINUSOID) return g[G_PATH_Y0] + g[G_PATH_AMP] * sin(2.0 * PI * phase);
+    double frac = phase - floor(phase);
+    return frac >= 0.5 ? g[G_PATH_Y0] + g[G_PATH_AMP] : g[G_PATH_Y0];
+}
 
 static inline void model_rhs(const double *s, double tau_u, double tau_q, double tau_r, const double *p,
                              double *out) {
@@ -279,6 +291,11 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
         acc[A_POS_SSE] += pos2;
         acc[A_POS_MAX] = fmax_(acc[A_POS_MAX], sqrt(pos2));
         acc[A_LAT_SSE] += py * py;
+        if ((int)g[G_PATH_KIND] != PATH_NONE) {
+            double xt = s[1] - path_offset(g, s[0]);
+            acc[A_XT_SSE] += xt * xt;
+            acc[A_3D_SSE] += xt * xt + e_depth * e_depth;
+        }
         acc[A_STEPS] += 1.0;
         if (n_rec > 0 && k % rec_every == 0 && k / rec_every < n_rec)
             for (i = 0; i < 10; i++) rec_s[(k / rec_every) * 10 + i] = s[i];

@@ -285,8 +285,7 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
                 run = int(row["run"])
                 results = resimulate(plan, parameters_of(row, df.columns))
                 mine = results[c.controllers.index(name)]
-                again = float(mine.summary.get(m0, math.nan)) if m0 != "rms_tracking_3d" else float(
-                    math.hypot(mine.summary["rms_lateral_error"], mine.summary["rms_e_depth"]))  # fmt: skip
+                again = float(mine.summary.get(m0, math.nan))
                 worst.append({"controller": name, "run": run, "metric": m0, "recorded": float(row[m0]),
                               "resimulated": again, "diverged": bool(row["diverged"])})  # fmt: skip
                 fig = plot_run(results, title=f"{c.name}: worst run of {name} by {m0} (run {run})")

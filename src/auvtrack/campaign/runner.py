@@ -17,8 +17,8 @@ only the missing chunks; a different campaign (another spec hash) is refused. Ch
 process that runs :func:`run_campaign` (the workers return tables), so a cluster needs no shared file system.
 
 Row columns: ``run``, ``controller``, ``chunk``, every sampled parameter (``vehicle.*`` scale factors,
-``initial.*``, ``waves.*``, ``scenario.*``), every metric of
-:func:`auvtrack.sim.result.summarize_accumulators` plus ``rms_tracking_3d``, and the flags ``diverged`` (the
+``initial.*``, ``waves.*``, ``scenario.*``), every metric of :func:`auvtrack.sim.result.summarize_accumulators`
+(including the paper's tracked errors ``rms_cross_track`` and ``rms_tracking_3d``), and the flags ``diverged`` (the
 kernel stopped the run: NaN or beyond the physical bounds), ``invalid`` (the sampled parameters do not make a
 valid scenario; ``error`` says why; metrics NaN) and ``failed = diverged or invalid``. A failed run never stops
 the campaign.
@@ -55,7 +55,7 @@ PRIMARY_METRIC = {
     "speed": "rms_e_speed",
     "depth": "rms_e_depth",
     "heading": "rms_e_heading",
-    "cross_track": "rms_lateral_error",
+    "cross_track": "rms_cross_track",
     "position": "rms_position_error",
     "tracking_3d": "rms_tracking_3d",
 }
@@ -68,17 +68,13 @@ def metric_names() -> list[str]:
     from auvtrack.sim.kernel import N_ACC
     from auvtrack.sim.result import summarize_accumulators
 
-    names = [k for k in summarize_accumulators(np.zeros(N_ACC), 1.0) if k != "diverged"]
-    return [*names, "rms_tracking_3d"]
+    return [k for k in summarize_accumulators(np.zeros(N_ACC), 1.0) if k != "diverged"]
 
 
 def _metrics(acc_row: np.ndarray, ts: float) -> dict[str, Any]:
     from auvtrack.sim.result import summarize_accumulators
 
-    m = summarize_accumulators(acc_row, ts)
-    # tracking_3d of the paper: sqrt((y - f(x))^2 + (z - z_ref)^2); both means are over the same samples
-    m["rms_tracking_3d"] = float(math.hypot(m["rms_lateral_error"], m["rms_e_depth"]))
-    return m
+    return summarize_accumulators(acc_row, ts)
 
 
 # ------------------------------------------------------------------ the plan: base scenario and runs

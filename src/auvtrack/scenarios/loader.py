@@ -158,7 +158,7 @@ def scenario_runs(
             waves=scenario.disturbance.waves,
             guidance=scenario.guidance,
             config={"scenario": scenario.name, "controller": name, "vehicle": plant.model_dump()},
-            tracks_path=scenario.reference.path is not None,
+            path=scenario.reference.path,
         )
         for name in names
     ]

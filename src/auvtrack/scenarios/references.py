@@ -27,6 +27,7 @@ from pydantic import Field, model_validator
 
 from auvtrack.config import Config
 from auvtrack.errors import ConfigError
+from auvtrack.guidance.paths import PATH_CODES, path_offsets
 
 
 class Profile(Config):
@@ -88,15 +89,12 @@ class Path(Config):
     wavelength: float = Field(100.0, gt=0, description="Period of the path along x [m].")
 
     def y_of_x(self, x) -> np.ndarray:
-        """Lateral position f(x) [m] of the path at x [m]."""
-        x = np.asarray(x, dtype=float)
-        # the path starts at x0: before it, it continues straight at its starting offset
-        phase = np.maximum(x - self.x0, 0.0) / self.wavelength
-        if self.kind == "line":
-            return np.full_like(x, self.y0)
-        if self.kind == "sinusoid":
-            return self.y0 + self.amplitude * np.sin(2 * np.pi * phase)
-        return self.y0 + self.amplitude * (np.mod(phase, 1.0) >= 0.5)
+        """Lateral position f(x) [m] of the path at x [m] (the kernel computes the same compiled function)."""
+        return path_offsets(*self.pack(), x)
+
+    def pack(self) -> tuple[int, float, float, float, float]:
+        """``(kind code, x0, y0, amplitude, wavelength)`` as the kernel reads them."""
+        return PATH_CODES[self.kind], self.x0, self.y0, self.amplitude, self.wavelength
 
     def point(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference point (x_r, y_r) [m] at times t [s]."""

@@ -40,6 +40,7 @@ from auvtrack.control.laws import (
 )
 from auvtrack.disturbance.waves import wave_acceleration
 from auvtrack.fuzzy.compiled import exact_work_size
+from auvtrack.guidance.paths import PATH_NONE, path_offset
 from auvtrack.guidance.pursuit import pursuit_heading
 from auvtrack.model.actuators import A_DELTA_MAX, A_TAUR_MAX, A_TAUU_MAX, actuator_step, plane_gain
 from auvtrack.model.dynamics import model_rhs
@@ -53,9 +54,9 @@ R_U, R_Z, R_X, R_Y, R_PSI, R_THETA = range(6)
 N_REF = 6
 REF_NAMES = ("u_ref", "z_ref", "x_ref", "y_ref", "psi_ref_input", "theta_ref_input")
 
-# guidance row
-G_MODE, G_MIN_DIST = 0, 1
-N_GUID = 2
+# guidance row: mode, hold distance, and the path y = f(x) (for the cross-track metrics; PATH_NONE if none)
+G_MODE, G_MIN_DIST, G_PATH_KIND, G_PATH_X0, G_PATH_Y0, G_PATH_AMP, G_PATH_WL = range(7)
+N_GUID = 7
 GUIDE_NONE, GUIDE_PURSUIT = 0, 1
 
 # recorded signals (last axis of rec_sig)
@@ -75,7 +76,8 @@ SIGNAL_UNITS = (
 # per-scenario accumulators (metrics without trajectories)
 A_SSE, A_IAE, A_EFFORT, A_SAT = 0, 4, 8, 11
 A_STEPS, A_DIVERGED, A_DIV_STEP, A_POS_SSE, A_POS_MAX, A_LAT_SSE = 14, 15, 16, 17, 18, 19
-N_ACC = 20
+A_XT_SSE, A_3D_SSE = 20, 21  # cross-track y - f(x), and (y - f(x))^2 + (z_ref - z)^2 (the paper's tracked errors)
+N_ACC = 22
 
 # a state beyond these is treated as diverged (the run stops and is flagged)
 MAX_SPEED = 50.0  # m/s
@@ -222,6 +224,10 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
         acc[A_POS_SSE] += pos2
         acc[A_POS_MAX] = max(acc[A_POS_MAX], math.sqrt(pos2))
         acc[A_LAT_SSE] += dy * dy
+        if g[G_PATH_KIND] != PATH_NONE:
+            xt = s[1] - path_offset(g[G_PATH_KIND], g[G_PATH_X0], g[G_PATH_Y0], g[G_PATH_AMP], g[G_PATH_WL], s[0])
+            acc[A_XT_SSE] += xt * xt
+            acc[A_3D_SSE] += xt * xt + e_depth * e_depth
         acc[A_STEPS] += 1.0
         if n_rec > 0 and k % rec_every == 0:
             row = k // rec_every

@@ -13,6 +13,7 @@ from auvtrack._version import __version__
 from auvtrack.io import atomic_write
 from auvtrack.model.dynamics import STATE_NAMES, STATE_UNITS
 from auvtrack.sim.kernel import (
+    A_3D_SSE,
     A_DIVERGED,
     A_EFFORT,
     A_IAE,
@@ -22,6 +23,7 @@ from auvtrack.sim.kernel import (
     A_SAT,
     A_SSE,
     A_STEPS,
+    A_XT_SSE,
     LOOP_NAMES,
     SIGNAL_NAMES,
     SIGNAL_UNITS,
@@ -31,8 +33,10 @@ from auvtrack.sim.kernel import (
 def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True) -> dict[str, float]:
     """Metrics from the kernel's accumulators of one run (RMS errors, IAE, effort, saturation fractions).
 
-    ``tracks_path=False`` (a run without a reference path) reports the position errors as NaN: they would be
-    distances to the origin.
+    ``rms_lateral_error`` is y_ref(t) - y (to the moving reference point); ``rms_cross_track`` is y - f(x) (to the
+    path) and ``rms_tracking_3d`` is the RMS of sqrt((y - f(x))^2 + (z_ref - z)^2), the tracked errors of
+    :mod:`auvtrack.experiments`. ``tracks_path=False`` (no reference path) reports all position errors as NaN: they
+    would be distances to the origin.
     """
     n = max(acc[A_STEPS], 1.0)
     out: dict[str, float] = {}
@@ -46,6 +50,8 @@ def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True)
     out["rms_position_error"] = float(np.sqrt(acc[A_POS_SSE] / n)) if tracks_path else nan
     out["max_position_error"] = float(acc[A_POS_MAX]) if tracks_path else nan
     out["rms_lateral_error"] = float(np.sqrt(acc[A_LAT_SSE] / n)) if tracks_path else nan
+    out["rms_cross_track"] = float(np.sqrt(acc[A_XT_SSE] / n)) if tracks_path else nan
+    out["rms_tracking_3d"] = float(np.sqrt(acc[A_3D_SSE] / n)) if tracks_path else nan
     out["diverged"] = bool(acc[A_DIVERGED])
     out["simulated_time"] = float(acc[A_STEPS] * ts)
     return out

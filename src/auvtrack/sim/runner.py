@@ -17,10 +17,13 @@ from auvtrack.control.spec import Autopilot
 from auvtrack.fuzzy.compiled import empty_bank
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.params import VehicleParams
+from auvtrack.scenarios.references import Path
 from auvtrack.scenarios.schema import Guidance, References, Simulation, Waves
 from auvtrack.sim.kernel import (
     G_MIN_DIST,
     G_MODE,
+    G_PATH_KIND,
+    G_PATH_WL,
     GUIDE_NONE,
     GUIDE_PURSUIT,
     N_ACC,
@@ -70,7 +73,12 @@ class RunSpec:
     waves: Waves = field(default_factory=Waves)
     guidance: Guidance = field(default_factory=Guidance)
     config: dict[str, Any] = field(default_factory=dict)
-    tracks_path: bool = False  # the reference has a path (x_ref, y_ref): position errors are meaningful
+    path: Path | None = None  # the horizontal path y = f(x), for the cross-track metrics (None: no path)
+
+    @property
+    def tracks_path(self) -> bool:
+        """The run follows a path, so position and cross-track errors are meaningful."""
+        return self.path is not None
 
 
 def _uses_fuzzy(autopilot: Autopilot) -> bool:
@@ -101,6 +109,8 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
     for i, s in enumerate(specs):
         guid[i, G_MODE] = GUIDE_PURSUIT if s.guidance.mode == "pursuit" else GUIDE_NONE
         guid[i, G_MIN_DIST] = s.guidance.min_distance
+        if s.path is not None:
+            guid[i, G_PATH_KIND : G_PATH_WL + 1] = s.path.pack()
     return dict(
         x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
         vp=np.stack([s.plant.pack() for s in specs]),
