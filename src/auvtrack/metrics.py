@@ -171,6 +171,26 @@ def _signal_on(name: str, x: Any, t: np.ndarray, *, batch: bool = False) -> np.n
     return a
 
 
+# The parameters every step figure shares, written once and put into each docstring by ``_step_doc``.
+_STEP_PARAMETERS = """Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    y : array_like, shape (n,)
+        Response samples [unit].
+    t_step : float
+        Time of the step [s], in ``[t[0], t[-1])``.
+    y0, y1 : float
+        Level before and after the step [unit of ``y``]; ``y1 != y0``.
+    t_end : float, optional
+        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``."""
+
+
+def _step_doc(fn):
+    fn.__doc__ = fn.__doc__.replace("{step_parameters}", _STEP_PARAMETERS)
+    return fn
+
+
 def _step_window(t: Any, y: Any, t_step: Any, y0: Any, y1: Any, t_end: Any):
     """Validate the arguments of a step figure; return the window samples and the scalars."""
     t = _time(t)
@@ -529,6 +549,7 @@ def step_segments(t: Any, reference: Any, min_step: float = 1e-9) -> list[Step]:
     return [Step(starts[i], ends[i], float(r[first]), float(r[last + 1])) for i, (first, last) in enumerate(groups)]
 
 
+@_step_doc
 def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Time after ``t_step`` at which the response first covers 63.2 % (1 - 1/e) of the step from y0 to y1.
 
@@ -537,18 +558,7 @@ def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | No
     samples. For an exact first-order response ``y0 + (y1 - y0)(1 - exp(-(t - t_step)/T))`` it equals T up to
     the interpolation error (at most about ``dt² / (8 T)`` for a step on a sample). Works for downward steps.
 
-    Parameters
-    ----------
-    t : array_like, shape (n,)
-        Sample times [s], strictly increasing, n >= 2.
-    y : array_like, shape (n,)
-        Response samples [unit].
-    t_step : float
-        Time of the step [s], in ``[t[0], t[-1])``.
-    y0, y1 : float
-        Level before and after the step [unit of ``y``]; ``y1 != y0``.
-    t_end : float, optional
-        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
+    {step_parameters}
 
     Returns
     -------
@@ -567,6 +577,7 @@ def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | No
     return float(tw[k - 1] + frac * (tw[k] - tw[k - 1]) - t_step)
 
 
+@_step_doc
 def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Effective time constant, the normalised area between the target and the response.
 
@@ -578,19 +589,9 @@ def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float,
     response scores lower than its envelope). The paper does not define its "effective time constant"; this
     is the project's reading (see paper-notes, section 5, item 3).
 
-    Parameters
-    ----------
-    t : array_like, shape (n,)
-        Sample times [s], strictly increasing, n >= 2.
-    y : array_like, shape (n,)
-        Response samples [unit].
-    t_step : float
-        Time of the step [s], in ``[t[0], t[-1])``.
-    y0, y1 : float
-        Level before and after the step [unit of ``y``]; ``y1 != y0``.
-    t_end : float, optional
-        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``. Should be long enough for the
-        response to settle, else the value is truncated.
+    The window should be long enough for the response to settle, else the value is truncated.
+
+    {step_parameters}
 
     Returns
     -------
@@ -601,6 +602,7 @@ def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float,
     return float(_trapz((y1 - yw) / (y1 - y0), tw))
 
 
+@_step_doc
 def overshoot(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Peak excursion beyond y1 in the step direction, as a fraction of the step size.
 
@@ -608,18 +610,7 @@ def overshoot(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float 
     For a second-order step response with damping ratio zeta < 1 it is ``exp(-pi zeta / sqrt(1 - zeta²))``
     (sampling can only lower the observed peak).
 
-    Parameters
-    ----------
-    t : array_like, shape (n,)
-        Sample times [s], strictly increasing, n >= 2.
-    y : array_like, shape (n,)
-        Response samples [unit].
-    t_step : float
-        Time of the step [s], in ``[t[0], t[-1])``.
-    y0, y1 : float
-        Level before and after the step [unit of ``y``]; ``y1 != y0``.
-    t_end : float, optional
-        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
+    {step_parameters}
 
     Returns
     -------
@@ -631,6 +622,7 @@ def overshoot(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float 
     return max(0.0, float(np.max(excess)))
 
 
+@_step_doc
 def settling_time(
     t: Any, y: Any, t_step: float, y0: float, y1: float, band: float = 0.02, t_end: float | None = None
 ) -> float:
@@ -640,20 +632,9 @@ def settling_time(
     response never leaves the band in the window. For an exact first-order response with time constant T the
     2 % settling time is ``T ln(50)``.
 
-    Parameters
-    ----------
-    t : array_like, shape (n,)
-        Sample times [s], strictly increasing, n >= 2.
-    y : array_like, shape (n,)
-        Response samples [unit].
-    t_step : float
-        Time of the step [s], in ``[t[0], t[-1])``.
-    y0, y1 : float
-        Level before and after the step [unit of ``y``]; ``y1 != y0``.
+    {step_parameters}
     band : float, optional
         Half-width of the band as a fraction of ``|y1 - y0|``, > 0 (0.02 is the 2 % band).
-    t_end : float, optional
-        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
 
     Returns
     -------

@@ -45,7 +45,6 @@ import copy
 import hashlib
 import json
 import math
-import tomllib
 import zlib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -57,6 +56,7 @@ from scipy.special import ndtr, ndtri
 
 from auvtrack.config import Config
 from auvtrack.errors import ConfigError
+from auvtrack.io import locate_data_file, read_toml_file
 from auvtrack.model.params import VehicleParams
 from auvtrack.scenarios.schema import Initial
 
@@ -390,20 +390,8 @@ def load_campaign(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     """
     from auvtrack.scenarios.loader import apply_overrides
 
-    path = Path(source)
-    if not path.is_file():
-        packaged = _package_campaign(str(source))
-        if packaged is None:
-            raise ConfigError(
-                "campaign", str(source), f"no such file or shipped campaign (shipped: {', '.join(shipped_campaigns())})"
-            )
-        path = packaged
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("campaign", str(path), f"not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError("campaign", str(path), "not a text file") from None
+    path = locate_data_file(source, "campaign", _package_campaign, shipped_campaigns)
+    data = read_toml_file(path, "campaign")
     return campaign_from_dict(apply_overrides(data, overrides), base_dir=path.parent)
 
 

@@ -831,6 +831,23 @@ def _as_box(value: Any, name: str) -> GainBox:
     return GainBox.point(_gains3(value, name))
 
 
+def _channel_vertices(channel: Any, box: Any, inner: Any) -> tuple[np.ndarray, GainBox | None]:
+    """Validate (channel, box, inner) and return the gain vectors at every vertex, with the inner box.
+
+    Single loops: the (V, 3) vertices of ``box``. Depth cascade: every pair of an outer and an inner vertex,
+    (V_outer * V_inner, 6), outer gains first.
+    """
+    _check_channel(channel, _ALL_CHANNELS)
+    if not isinstance(box, GainBox):
+        raise ConfigError("box", box, "must be a GainBox")
+    if channel != "depth":
+        return box_vertices(box), None
+    if inner is None:
+        raise ConfigError("inner", inner, "the depth cascade needs the inner pitch loop gains")
+    ibox = _as_box(inner, "inner")
+    return np.array([np.r_[o, i] for o in box_vertices(box) for i in box_vertices(ibox)]), ibox
+
+
 @dataclass(frozen=True)
 class VertexReport:
     """Frozen-gain verdicts at the vertices of a gain box (and, where needed, on a grid).
@@ -948,14 +965,8 @@ def check_vertices(
     grid : int, optional
         Grid points per axis (>= 2) for the non-exact cases; ``0`` disables the grid.
     """
-    _check_channel(channel, _ALL_CHANNELS)
-    if not isinstance(box, GainBox):
-        raise ConfigError("box", box, "must be a GainBox")
+    verts, ibox = _channel_vertices(channel, box, inner)
     if channel == "depth":
-        if inner is None:
-            raise ConfigError("inner", inner, "the depth cascade needs the inner pitch loop gains")
-        ibox = _as_box(inner, "inner")
-        verts = np.array([np.r_[o, i] for o in box_vertices(box) for i in box_vertices(ibox)])
 
         def evaluate(g):
             p = depth_cascade_poles(
@@ -972,7 +983,6 @@ def check_vertices(
             m = stability_margin(channel, *g, params, speed=speed, tf=tf)
             return m.stable, m.decay_rate, m.routh_slack
 
-        verts = box_vertices(box)
         lo, hi = box.lo, box.hi
         exact = _check_tf(tf) == 0.0
         note = (
@@ -1136,11 +1146,8 @@ def _solve_cqlf(mats: Sequence[np.ndarray], solver: str) -> LyapunovReport:
 def _vertex_matrices(
     channel: str, box: GainBox, params, speed, tf, inner, heave, inner_derivative
 ) -> tuple[list[np.ndarray], np.ndarray]:
+    verts, _ = _channel_vertices(channel, box, inner)
     if channel == "depth":
-        if inner is None:
-            raise ConfigError("inner", inner, "the depth cascade needs the inner pitch loop gains")
-        ibox = _as_box(inner, "inner")
-        verts = np.array([np.r_[o, i] for o in box_vertices(box) for i in box_vertices(ibox)])
         mats = [
             depth_cascade_matrix(
                 g[:3], g[3:], params, speed=speed, tf=tf, heave=heave, inner_derivative=inner_derivative
@@ -1148,7 +1155,6 @@ def _vertex_matrices(
             for g in verts
         ]
         return mats, verts
-    verts = box_vertices(box)
     ap, bp, cp_ = _plant_ss(channel, params, _finite("speed", speed))
     mats = [_pid_closed_loop(ap, bp, cp_, *g, _check_tf(tf)) for g in verts]
     return mats, verts
@@ -1198,9 +1204,6 @@ def common_lyapunov(
     -------
     LyapunovReport
     """
-    _check_channel(channel, _ALL_CHANNELS)
-    if not isinstance(box, GainBox):
-        raise ConfigError("box", box, "must be a GainBox")
     if not isinstance(solver, str) or solver.upper() not in ("CLARABEL", "SCS"):
         raise ConfigError("solver", solver, "must be 'CLARABEL' or 'SCS'")
     try:

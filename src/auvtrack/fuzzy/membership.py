@@ -242,7 +242,40 @@ class Trapezoid(MembershipFunction):
 
 
 @dataclass(frozen=True)
-class LeftShoulder(MembershipFunction):
+class _Shoulder(MembershipFunction):
+    """A ramp between ``a`` and ``b`` (``a < b``), flat at 1 beyond it on one side: the two shoulders below."""
+
+    a: float
+    b: float
+    rising: ClassVar[bool]
+
+    def __post_init__(self) -> None:
+        _finite(self.kind, a=self.a, b=self.b)
+        _ordered(self.kind, ("a", "b"), (self.a, self.b), strict=True)
+
+    def __call__(self, x: Any) -> np.ndarray | float:
+        xa = _as_float_array(x)
+        a, b = float(self.a), float(self.b)
+        # the same arithmetic as the compiled mf_value, so both give identical degrees
+        ramp = (xa - a) if self.rising else (b - xa)
+        return _ret(x, np.clip(ramp / (b - a), 0.0, 1.0))
+
+    @property
+    def peak(self) -> float:
+        return float(self.b if self.rising else self.a)
+
+    @property
+    def support(self) -> tuple[float, float]:
+        return (float(self.a), math.inf) if self.rising else (-math.inf, float(self.b))
+
+    def alpha_cut(self, t: float) -> tuple[float, float]:
+        if self.rising:
+            return self.a + t * (self.b - self.a), math.inf
+        return -math.inf, self.b - t * (self.b - self.a)
+
+
+@dataclass(frozen=True)
+class LeftShoulder(_Shoulder):
     """Left shoulder: 1 for ``x <= a``, linear down to 0 at ``b``.
 
     Parameters
@@ -251,35 +284,13 @@ class LeftShoulder(MembershipFunction):
         End of the plateau and foot, ``a < b``, in the units of the variable.
     """
 
-    a: float
-    b: float
     code: ClassVar[int] = MF_LEFT_SHOULDER
     kind: ClassVar[str] = "left_shoulder"
-
-    def __post_init__(self) -> None:
-        _finite("left_shoulder", a=self.a, b=self.b)
-        _ordered("left_shoulder", ("a", "b"), (self.a, self.b), strict=True)
-
-    def __call__(self, x: Any) -> np.ndarray | float:
-        xa = _as_float_array(x)
-        a, b = float(self.a), float(self.b)
-        y = np.clip((b - xa) / (b - a), 0.0, 1.0)
-        return _ret(x, y)
-
-    @property
-    def peak(self) -> float:
-        return float(self.a)
-
-    @property
-    def support(self) -> tuple[float, float]:
-        return -math.inf, float(self.b)
-
-    def alpha_cut(self, t: float) -> tuple[float, float]:
-        return -math.inf, self.b - t * (self.b - self.a)
+    rising: ClassVar[bool] = False
 
 
 @dataclass(frozen=True)
-class RightShoulder(MembershipFunction):
+class RightShoulder(_Shoulder):
     """Right shoulder: 0 for ``x <= a``, linear up to 1 at ``b``, 1 beyond.
 
     Parameters
@@ -288,31 +299,9 @@ class RightShoulder(MembershipFunction):
         Foot and start of the plateau, ``a < b``, in the units of the variable.
     """
 
-    a: float
-    b: float
     code: ClassVar[int] = MF_RIGHT_SHOULDER
     kind: ClassVar[str] = "right_shoulder"
-
-    def __post_init__(self) -> None:
-        _finite("right_shoulder", a=self.a, b=self.b)
-        _ordered("right_shoulder", ("a", "b"), (self.a, self.b), strict=True)
-
-    def __call__(self, x: Any) -> np.ndarray | float:
-        xa = _as_float_array(x)
-        a, b = float(self.a), float(self.b)
-        y = np.clip((xa - a) / (b - a), 0.0, 1.0)
-        return _ret(x, y)
-
-    @property
-    def peak(self) -> float:
-        return float(self.b)
-
-    @property
-    def support(self) -> tuple[float, float]:
-        return float(self.a), math.inf
-
-    def alpha_cut(self, t: float) -> tuple[float, float]:
-        return self.a + t * (self.b - self.a), math.inf
+    rising: ClassVar[bool] = True
 
 
 _KINDS: dict[str, type[MembershipFunction]] = {

@@ -13,7 +13,6 @@ A parameter object is frozen and validated when built: a negative mass, a positi
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from auvtrack.errors import ConfigError, from_pydantic
+from auvtrack.io import read_toml_file
 
 # Index of each entry of the packed parameter vector that the compiled kernel reads (see ``pack``).
 P_M11, P_M22, P_M33, P_M55, P_M66 = 0, 1, 2, 3, 4
@@ -170,11 +170,5 @@ def paper_auv() -> VehicleParams:
 
 def load_vehicle(path: str | Path) -> VehicleParams:
     """Read a vehicle from a TOML file whose top-level keys are the :class:`VehicleParams` fields."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError("vehicle file", str(path), "file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("vehicle file", str(path), f"not valid TOML: {exc}") from None
+    data = read_toml_file(path, "vehicle file")
     return make_vehicle(data)

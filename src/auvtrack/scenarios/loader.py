@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from auvtrack.errors import ConfigError
+from auvtrack.io import locate_data_file, read_toml_file
 from auvtrack.scenarios.schema import Scenario
 
 if TYPE_CHECKING:
@@ -46,20 +47,8 @@ def shipped_scenarios() -> list[str]:
 
 def read_toml(source: str | Path) -> tuple[dict[str, Any], str]:
     """Raw data and path of a scenario file (a path, or a shipped name such as ``paper/speed``)."""
-    path = Path(source)
-    if not path.is_file():
-        packaged = _package_file(str(source))
-        if packaged is None:
-            raise ConfigError(
-                "scenario", str(source), f"no such file or shipped scenario (shipped: {', '.join(shipped_scenarios())})"
-            )
-        path = packaged
-    try:
-        return tomllib.loads(path.read_text()), str(path)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("scenario", str(path), f"not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError("scenario", str(path), "not a text file") from None
+    path = locate_data_file(source, "scenario", _package_file, shipped_scenarios)
+    return read_toml_file(path, "scenario"), str(path)
 
 
 def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
