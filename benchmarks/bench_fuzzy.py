@@ -19,18 +19,11 @@ from benchmarks.timing import best_time
 
 # no cache=True: a cached caller is not recompiled when compiled.py changes (numba tracks only its own file)
 @njit
-def _table_loop(bank, e, ec):
+def _fuzzy_loop(bank, e, ec, use_table):
+    """The kernel's way of calling inference: one pair at a time inside compiled code."""
     acc = 0.0
     for n in range(e.shape[0]):
-        acc += fuzzy_eval(bank, 0, e[n], ec[n], True)
-    return acc
-
-
-@njit
-def _exact_loop(bank, e, ec):
-    acc = 0.0
-    for n in range(e.shape[0]):
-        acc += fuzzy_eval(bank, 0, e[n], ec[n], False)
+        acc += fuzzy_eval(bank, 0, e[n], ec[n], use_table)
     return acc
 
 
@@ -86,15 +79,15 @@ def run(quick: bool = False) -> dict:
     out = np.empty(n)
     eval_exact_many(bank, 0, e[:10], ec[:10], out[:10])  # compile / load cache
     eval_table_many(bank, 0, e[:10], ec[:10], out[:10])
-    _table_loop(bank, e[:10], ec[:10])
-    _exact_loop(bank, e[:10], ec[:10])
+    _fuzzy_loop(bank, e[:10], ec[:10], True)
+    _fuzzy_loop(bank, e[:10], ec[:10], False)
     kp.evaluate(0.1, 0.2)
 
     res: dict = {"n_pairs": n, "resolution": kp.resolution, "table_size": 121}
     res["fuzzy_exact_us_per_pair"] = best_time(lambda: eval_exact_many(bank, 0, e, ec, out), repeat) / n * 1e6
-    res["fuzzy_exact_loop_us_per_pair"] = best_time(lambda: _exact_loop(bank, e, ec), repeat) / n * 1e6
+    res["fuzzy_exact_loop_us_per_pair"] = best_time(lambda: _fuzzy_loop(bank, e, ec, False), repeat) / n * 1e6
     res["fuzzy_table_us_per_pair"] = best_time(lambda: eval_table_many(bank, 0, e, ec, out), repeat) / n * 1e6
-    res["fuzzy_table_loop_us_per_pair"] = best_time(lambda: _table_loop(bank, e, ec), repeat) / n * 1e6
+    res["fuzzy_table_loop_us_per_pair"] = best_time(lambda: _fuzzy_loop(bank, e, ec, True), repeat) / n * 1e6
     m = 2000 if quick else 10000
 
     def single():

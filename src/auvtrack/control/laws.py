@@ -59,6 +59,14 @@ def _clamp(x, lo, hi):
 
 
 @njit(cache=True, inline="always")
+def _filtered_rate(rate, delta, tf, ts):
+    """One step of the rate filter s / (Tf s + 1), backward Euler: ``a rate + delta / (Tf + Ts)``."""
+    a = tf / (tf + ts)
+    b = 1.0 / (tf + ts)
+    return a * rate + b * delta
+
+
+@njit(cache=True, inline="always")
 def front_end(cp, cs, e, y, ts):
     """Update the filtered error rate ``ec`` and measurement rate; returns ``ec``."""
     if cs[S_INIT] == 0.0:
@@ -67,16 +75,13 @@ def front_end(cp, cs, e, y, ts):
         cs[S_EC] = 0.0
         cs[S_DY] = 0.0
         cs[S_INIT] = 1.0
-    tf = cp[C_TF]
-    a = tf / (tf + ts)
-    b = 1.0 / (tf + ts)
     de = e - cs[S_EPREV]
     dy = y - cs[S_YPREV]
     if cp[C_ANGLE] != 0.0:
         de = wrap_angle(de)
         dy = wrap_angle(dy)
-    cs[S_EC] = a * cs[S_EC] + b * de
-    cs[S_DY] = a * cs[S_DY] + b * dy
+    cs[S_EC] = _filtered_rate(cs[S_EC], de, cp[C_TF], ts)
+    cs[S_DY] = _filtered_rate(cs[S_DY], dy, cp[C_TF], ts)
     cs[S_EPREV] = e
     cs[S_YPREV] = y
     cs[S_E] = e
@@ -168,14 +173,11 @@ def reference_rates(cp, cs, r, ts):
         cs[S_RDPREV] = 0.0
         cs[S_RDD] = 0.0
         cs[S_INIT] = 1.0
-    tf = cp[C_TF]
-    a = tf / (tf + ts)
-    b = 1.0 / (tf + ts)
     dr = r - cs[S_RPREV]
     if cp[C_ANGLE] != 0.0:
         dr = wrap_angle(dr)
-    cs[S_RD] = a * cs[S_RD] + b * dr
-    cs[S_RDD] = a * cs[S_RDD] + b * (cs[S_RD] - cs[S_RDPREV])
+    cs[S_RD] = _filtered_rate(cs[S_RD], dr, cp[C_TF], ts)
+    cs[S_RDD] = _filtered_rate(cs[S_RDD], cs[S_RD] - cs[S_RDPREV], cp[C_TF], ts)
     cs[S_RPREV] = r
     cs[S_RDPREV] = cs[S_RD]
     return cs[S_RD], cs[S_RDD]

@@ -42,6 +42,13 @@ def _time_axis(ax, outcome: ExperimentOutcome, column: str, ref: str | None, yla
     ax.legend(loc="best", fontsize=8)
 
 
+def _path_abscissae(outcome: ExperimentOutcome, n: int = 2000) -> np.ndarray:
+    """x values [m] spanning every run's track, to draw the reference path y = f(x) on."""
+    xs = np.concatenate([r["x"] for r in outcome.results.values()])
+    xs = xs[np.isfinite(xs)]
+    return np.linspace(xs.min(), xs.max(), n)
+
+
 def plot_speed(outcome: ExperimentOutcome) -> Figure:
     """Figure 8 style: surge speed against its steps, the error, and the thrust."""
     fig = Figure(figsize=(9, 8), layout="constrained")
@@ -71,9 +78,7 @@ def plot_horizontal(outcome: ExperimentOutcome) -> Figure:
     fig = Figure(figsize=(9, 7), layout="constrained")
     ax = fig.subplots(2, 1)
     path = outcome.scenario.reference.path
-    xs = np.concatenate([r["x"] for r in outcome.results.values()])
-    xs = xs[np.isfinite(xs)]
-    xp = np.linspace(xs.min(), xs.max(), 2000)
+    xp = _path_abscissae(outcome)
     ax[0].plot(xp, path.y_of_x(xp), **_REF)
     for name, r in outcome.results.items():
         ax[0].plot(r["x"], r["y"], color=_color(name), lw=1.2, label=name)
@@ -96,9 +101,7 @@ def plot_3d(outcome: ExperimentOutcome) -> Figure:
     axe = fig.add_subplot(grid[2, :])
     path = outcome.scenario.reference.path
     first = next(iter(outcome.results.values()))
-    xs = np.concatenate([r["x"] for r in outcome.results.values()])
-    xs = xs[np.isfinite(xs)]
-    xp = np.linspace(xs.min(), xs.max(), 2000)
+    xp = _path_abscissae(outcome)
     zp = np.interp(xp, first["x"], first["z_ref"]) if np.isfinite(first["x"]).all() else np.zeros_like(xp)
     ax3.plot(xp, path.y_of_x(xp), zp, **_REF)
     axy.plot(xp, path.y_of_x(xp), **_REF)

@@ -192,12 +192,9 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
             cmd_r = loop_command_into(ctl[L_HEADING], cs[L_HEADING], bank, e_head, s[4], ts, fz)
         # actuators, then anti-windup with what they could apply
         tau_u, tau_q, tau_r = actuator_step(a, cmd_u, cmd_q, cmd_r, s[5], act, ts, achievable)
-        if ctl[L_SPEED, C_TYPE] != CT_OFF and ctl[L_SPEED, C_TYPE] != CT_DFFL:
-            loop_update(ctl[L_SPEED], cs[L_SPEED], achievable[0], ts)
-        if ctl[L_PITCH, C_TYPE] != CT_OFF and ctl[L_PITCH, C_TYPE] != CT_DFFL:
-            loop_update(ctl[L_PITCH], cs[L_PITCH], achievable[1], ts)
-        if ctl[L_HEADING, C_TYPE] != CT_OFF and ctl[L_HEADING, C_TYPE] != CT_DFFL:
-            loop_update(ctl[L_HEADING], cs[L_HEADING], achievable[2], ts)
+        for j, lp in enumerate((L_SPEED, L_PITCH, L_HEADING)):  # actuator j serves loop lp
+            if ctl[lp, C_TYPE] != CT_OFF and ctl[lp, C_TYPE] != CT_DFFL:
+                loop_update(ctl[lp], cs[lp], achievable[j], ts)
         if ctl[L_DEPTH, C_TYPE] != CT_OFF:
             loop_update(ctl[L_DEPTH], cs[L_DEPTH], theta_ref, ts)
         # bookkeeping
