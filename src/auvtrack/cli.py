@@ -188,6 +188,9 @@ def run(
     for c in controller or []:
         if c not in sc.controllers:
             _fail(f"--controller: unknown controller {c!r}; known: {', '.join(sorted(sc.controllers))}")
+    from auvtrack.sim.limits import check_memory
+
+    check_memory(sc.simulation, len(controller or sc.compare), what="auvtrack run")  # before sampling anything
     from auvtrack.experiments import experiment_summary, run_experiment
     from auvtrack.io import atomic_write_text
 

@@ -122,6 +122,22 @@ def _scenario(data: Mapping[str, Any]) -> Scenario:
     return Scenario(**data)
 
 
+def check_campaign_memory(campaign: Campaign, scenario: Scenario) -> None:
+    """Refuse (:class:`ConfigError`) a campaign whose chunks or report would exceed the memory limit.
+
+    A chunk simulates ``chunk_size x controllers`` runs without recording (one reference per run when
+    ``vary.scenario`` is used, else one shared); the report re-simulates one run of every controller with
+    recording on. See :mod:`auvtrack.sim.limits` for the estimate and how to raise the limit.
+    """
+    from auvtrack.sim.limits import check_memory
+
+    sim, n_ctrl = scenario.simulation, len(campaign.controllers)
+    n_refs = campaign.chunk_size if campaign.vary.scenario else 1
+    check_memory(sim, campaign.chunk_size * n_ctrl, record=False, n_references=n_refs,
+                 what=f"each chunk of the campaign ({campaign.chunk_size} runs x {n_ctrl} controllers)")  # fmt: skip
+    check_memory(sim, n_ctrl, record=True, what="re-simulating a worst run for the campaign report")
+
+
 def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignPlan:
     """Resolve and validate the base scenario, the controllers and the varied fields of ``campaign``.
 
@@ -133,6 +149,7 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
 
     data = resolve_scenario_data(campaign)
     scenario = _scenario(data)
+    check_campaign_memory(campaign, scenario)  # before the references of the base runs are sampled
     for name in campaign.controllers:
         if name not in scenario.controllers:
             raise ConfigError("controllers", name, f"unknown controller; known: {sorted(scenario.controllers)}")

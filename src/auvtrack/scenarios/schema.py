@@ -41,6 +41,14 @@ class Simulation(Config):
     substeps: int = Field(2, ge=1, le=100, description="RK4 steps per controller sample.")
     record_every: int = Field(1, ge=1, description="Record one sample in this many.")
 
+    @model_validator(mode="after")
+    def _one_sample(self) -> Simulation:
+        if self.duration < self.sample_time:  # a run needs at least one controller sample
+            raise ConfigError(
+                "duration", self.duration, f"must be >= simulation.sample_time = {self.sample_time:g} s (one sample)"
+            )
+        return self
+
     @property
     def n_steps(self) -> int:
         """Number of controller samples."""

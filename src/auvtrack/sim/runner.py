@@ -38,6 +38,7 @@ from auvtrack.sim.kernel import (
     R_Z,
     run_batch,
 )
+from auvtrack.sim.limits import check_memory
 from auvtrack.sim.result import Result, summarize_accumulators
 
 
@@ -127,6 +128,7 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
 
 def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
     """Call the kernel on packed arrays. Returns (time, rec_states, rec_signals, acc, final)."""
+    check_memory(sim, len(arrays["x0"]), record=record)  # refuse an oversized run before allocating anything
     n = arrays["x0"].shape[0]
     n_steps = sim.n_steps
     if arrays["refs"].shape[1] < n_steps:
