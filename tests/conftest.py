@@ -18,6 +18,7 @@ _ROOT = str(Path(__file__).resolve().parent.parent)
 if _ROOT not in sys.path:
     sys.path.insert(0, _ROOT)
 
+from auvtrack.disturbance.waves import N_DIST  # noqa: E402
 from auvtrack.sim.kernel import rk4_step  # noqa: E402
 
 
@@ -27,14 +28,14 @@ def rk4_integrate(s0, tau, p, h, n_steps, record=False):
     Returns the final state, or the (n_steps + 1, 10) trajectory if ``record``.
     """
     s = np.array(s0, dtype=float)
-    d = np.zeros(8)
+    d = np.zeros(N_DIST)  # no disturbance
     k1, k2, k3, k4, tmp = (np.empty(10) for _ in range(5))
     traj = np.empty((n_steps + 1, 10)) if record else None
     if record:
         traj[0] = s
     t = 0.0
     for i in range(n_steps):
-        rk4_step(t, s, h, float(tau[0]), float(tau[1]), float(tau[2]), p, d, k1, k2, k3, k4, tmp)
+        rk4_step(t, s, h, float(tau[0]), float(tau[1]), float(tau[2]), p, d, 0.0, k1, k2, k3, k4, tmp)
         t += h
         if record:
             traj[i + 1] = s

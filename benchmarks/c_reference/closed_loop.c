@@ -21,14 +21,14 @@ enum { P_M11, P_M22, P_M33, P_M55, P_M66, P_XU, P_XUU, P_YV, P_YVV, P_ZW, P_ZWW,
        P_GMLB, N_PARAMS };
 /* actuators (model/actuators.py) */
 enum { A_TAUU_MAX, A_TAUR_MAX, A_DELTA_MAX, A_PLANE_MAP, A_PLANE_K, A_RATE_U, A_RATE_D, A_RATE_R, A_LAG_U,
-       A_LAG_D, A_LAG_R, N_ACT };
+       A_LAG_D, A_LAG_R, A_INIT_U, A_INIT_D, A_INIT_R, N_ACT };
 #define PLANE_CONSTANT 0
 /* waves (disturbance/waves.py) */
-enum { D_WAVE_ON, D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_X_MIN, D_X_MAX, N_DIST };
+enum { D_WAVE_ON, D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_X_MIN, D_X_MAX, D_PHASE_REF, N_DIST };
 /* loop parameter row (control/laws.py) */
 enum { C_TYPE, C_KP, C_KI, C_KD, C_TF, C_LO, C_HI, C_SIGN, C_DMEAS, C_AW, C_KT, C_ANGLE, C_KE, C_KEC, C_DKP,
        C_DKI, C_DKD, C_KP_LO, C_KP_HI, C_KI_LO, C_KI_HI, C_KD_LO, C_KD_HI, C_FZ0, C_FZ1, C_FZ2, C_TABLE, C_KU,
-       C_FLC_INC, C_DF1, C_DF2, N_CP };
+       C_FLC_INC, C_DF1, C_DF2, C_U0, N_CP };
 enum { CT_OFF, CT_PID, CT_FAPID, CT_FLC, CT_DFFL };
 enum { AW_NONE, AW_CONDITIONAL, AW_BACK_CALCULATION };
 /* loop state row */
@@ -93,25 +93,25 @@ static inline void model_rhs(const double *s, double tau_u, double tau_q, double
 }
 
 static inline void rhs(double t, const double *s, double tau_u, double tau_q, double tau_r, const double *p,
-                       const double *d, double *out) {
+                       const double *d, double t0, double *out) {
     model_rhs(s, tau_u, tau_q, tau_r, p, out);
-    if (d[D_WAVE_ON] == 0.0 || s[0] < d[D_X_MIN] || s[0] > d[D_X_MAX]) return;
-    double w = 2.0 * PI * d[D_FREQ] * t;
+    if (d[D_WAVE_ON] == 0.0 || t0 < 0.0 || s[0] < d[D_X_MIN] || s[0] > d[D_X_MAX]) return;
+    double w = 2.0 * PI * d[D_FREQ] * (t - t0);
     out[5] += d[D_AU] * sin(w + d[D_PHASE_U]);
     out[6] += d[D_AV] * sin(w + d[D_PHASE_V]);
 }
 
 static inline void rk4_step(double t, double *s, double h, double tau_u, double tau_q, double tau_r,
-                            const double *p, const double *d) {
+                            const double *p, const double *d, double t0) {
     double k1[10], k2[10], k3[10], k4[10], tmp[10];
     int i;
-    rhs(t, s, tau_u, tau_q, tau_r, p, d, k1);
+    rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, k1);
     for (i = 0; i < 10; i++) tmp[i] = s[i] + 0.5 * h * k1[i];
-    rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, k2);
+    rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, t0, k2);
     for (i = 0; i < 10; i++) tmp[i] = s[i] + 0.5 * h * k2[i];
-    rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, k3);
+    rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, t0, k3);
     for (i = 0; i < 10; i++) tmp[i] = s[i] + h * k3[i];
-    rhs(t + h, tmp, tau_u, tau_q, tau_r, p, d, k4);
+    rhs(t + h, tmp, tau_u, tau_q, tau_r, p, d, t0, k4);
     for (i = 0; i < 10; i++) s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
@@ -133,7 +133,9 @@ static inline double eval_table(const bank_t *b, int s, double e, double ec) {
 
 static inline double front_end(const double *cp, double *cs, double e, double y, double ts) {
     if (cs[S_INIT] == 0.0) {
-        cs[S_EPREV] = e; cs[S_YPREV] = y; cs[S_EC] = 0.0; cs[S_DY] = 0.0; cs[S_INIT] = 1.0;
+        cs[S_EPREV] = e; cs[S_YPREV] = y; cs[S_EC] = 0.0; cs[S_DY] = 0.0;
+        cs[S_I] = cp[C_SIGN] * cp[C_U0]; cs[S_UPREV] = cp[C_SIGN] * cp[C_U0]; /* bumpless trimmed start */
+        cs[S_INIT] = 1.0;
     }
     double tf = cp[C_TF];
     double a = tf / (tf + ts);
@@ -226,6 +228,8 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
     for (i = 0; i < 10; i++) s[i] = x0[i];
     for (i = 0; i < N_ACC; i++) acc[i] = 0.0;
     psi_ref = s[4];
+    act[0] = a[A_INIT_U]; act[1] = a[A_INIT_D]; act[2] = a[A_INIT_R];
+    double wave_t0 = d[D_PHASE_REF] != 0.0 ? -1.0 : 0.0;
     for (int64_t k = 0; k < n_steps; k++) {
         double t = (double)k * ts;
         const double *r = ref + k * N_REF;
@@ -300,8 +304,9 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
         if (n_rec > 0 && k % rec_every == 0 && k / rec_every < n_rec)
             for (i = 0; i < 10; i++) rec_s[(k / rec_every) * 10 + i] = s[i];
         /* integrate over the sample with the inputs held */
+        if (wave_t0 < 0.0 && d[D_WAVE_ON] != 0.0 && d[D_X_MIN] <= s[0] && s[0] <= d[D_X_MAX]) wave_t0 = t;
         for (int j = 0; j < n_sub; j++) {
-            rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d);
+            rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, wave_t0);
             t += h;
         }
         if (diverged(s)) {

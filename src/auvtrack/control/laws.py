@@ -38,8 +38,8 @@ AW_NONE, AW_CONDITIONAL, AW_BACK_CALCULATION = 0, 1, 2
 # parameter row
 (C_TYPE, C_KP, C_KI, C_KD, C_TF, C_LO, C_HI, C_SIGN, C_DMEAS, C_AW, C_KT, C_ANGLE,
  C_KE, C_KEC, C_DKP, C_DKI, C_DKD, C_KP_LO, C_KP_HI, C_KI_LO, C_KI_HI, C_KD_LO, C_KD_HI,
- C_FZ0, C_FZ1, C_FZ2, C_TABLE, C_KU, C_FLC_INC, C_DF1, C_DF2) = range(31)  # fmt: skip
-N_CP = 31
+ C_FZ0, C_FZ1, C_FZ2, C_TABLE, C_KU, C_FLC_INC, C_DF1, C_DF2, C_U0) = range(32)  # fmt: skip
+N_CP = 32
 
 # state row
 (S_I, S_EPREV, S_EC, S_YPREV, S_DY, S_INIT, S_UPREV, S_KP, S_KI, S_KD,
@@ -68,12 +68,19 @@ def _filtered_rate(rate, delta, tf, ts):
 
 @njit(cache=True, inline="always")
 def front_end(cp, cs, e, y, ts):
-    """Update the filtered error rate ``ec`` and measurement rate; returns ``ec``."""
+    """Update the filtered error rate ``ec`` and measurement rate; returns ``ec``.
+
+    At the first sample the loop is initialised bumplessly: the integrator (PID, FAPID) or the previous output
+    (incremental FLC) holds the trim command ``C_U0`` (output units, after the sign), so a run that starts in
+    trim stays there while the error is zero.
+    """
     if cs[S_INIT] == 0.0:
         cs[S_EPREV] = e
         cs[S_YPREV] = y
         cs[S_EC] = 0.0
         cs[S_DY] = 0.0
+        cs[S_I] = cp[C_SIGN] * cp[C_U0]
+        cs[S_UPREV] = cp[C_SIGN] * cp[C_U0]
         cs[S_INIT] = 1.0
     de = e - cs[S_EPREV]
     dy = y - cs[S_YPREV]

@@ -54,6 +54,7 @@ from auvtrack.control.laws import (
     C_TABLE,
     C_TF,
     C_TYPE,
+    C_U0,
     CONTROLLER_TYPES,
     N_CP,
 )
@@ -168,7 +169,9 @@ class Autopilot(Config):
         """The loop specs by name, in kernel order."""
         return {name: getattr(self, name) for name in LOOPS}
 
-    def pack(self, actuators: ActuatorConfig, out_edges: dict[int, float]) -> np.ndarray:
+    def pack(
+        self, actuators: ActuatorConfig, out_edges: dict[int, float], trim: dict[str, float] | None = None
+    ) -> np.ndarray:
         """The (4, N_CP) parameter block of the kernel.
 
         Parameters
@@ -177,7 +180,11 @@ class Autopilot(Config):
             Gives the default output limits of the speed, pitch and heading loops.
         out_edges : dict
             Output-universe half-width of each fuzzy system of the bank (by bank index), to scale dK.
+        trim : dict, optional
+            Trim command of each loop by name, in its output units (N, rad, N m): the integrator's initial value
+            (bumpless start). Missing loops start from zero.
         """
+        trim = trim or {}
         limits = {
             "speed": actuators.tau_u_max,
             "depth": math.radians(self.theta_ref_limit_deg),
@@ -214,4 +221,9 @@ class Autopilot(Config):
             c[C_KU] = spec.ku / out_edges.get(FZ_FLC, 1.0)
             c[C_FLC_INC] = 1.0 if spec.flc_mode == "incremental" else 0.0
             c[C_DF1], c[C_DF2] = spec.k1, spec.k2
+            c[C_U0] = _clamp(trim.get(name, 0.0), c[C_LO], c[C_HI])
         return block
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return min(max(x, lo), hi)

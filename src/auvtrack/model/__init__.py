@@ -2,7 +2,7 @@
 
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, derivatives
-from auvtrack.model.linearize import cruise_point, linearize
+from auvtrack.model.linearize import cruise_point, linearize, trim_inputs
 from auvtrack.model.params import VehicleParams, load_vehicle, make_vehicle, paper_auv
 
 __all__ = [
@@ -18,4 +18,5 @@ __all__ = [
     "load_vehicle",
     "make_vehicle",
     "paper_auv",
+    "trim_inputs",
 ]

@@ -30,7 +30,8 @@ from auvtrack.config import Config
 
 A_TAUU_MAX, A_TAUR_MAX, A_DELTA_MAX, A_PLANE_MAP, A_PLANE_K = 0, 1, 2, 3, 4
 A_RATE_U, A_RATE_D, A_RATE_R, A_LAG_U, A_LAG_D, A_LAG_R = 5, 6, 7, 8, 9, 10
-N_ACT = 11
+A_INIT_U, A_INIT_D, A_INIT_R = 11, 12, 13  # actuator states at t = 0 (the trim, or zero for a cold start)
+N_ACT = 14
 PLANE_CONSTANT, PLANE_SPEED_SQUARED = 0, 1
 
 _DEFAULT_PLANE_GAIN = 1000.0 / math.radians(30.0)
@@ -60,9 +61,16 @@ class ActuatorConfig(Config):
     plane_lag: float = Field(0.0, ge=0, description="Plane servo first-order lag time constant [s] (0: none).")
     tau_r_lag: float = Field(0.0, ge=0, description="Rudder first-order lag time constant [s] (0: none).")
 
-    def pack(self) -> np.ndarray:
-        """Float64 vector of length ``N_ACT`` read by the compiled kernel."""
+    def pack(self, initial: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """Float64 vector of length ``N_ACT`` read by the compiled kernel.
+
+        Parameters
+        ----------
+        initial : (tau_u [N], delta [rad], tau_r [N m])
+            Actuator states at t = 0 (the trim of a trimmed start).
+        """
         a = np.empty(N_ACT)
+        a[A_INIT_U], a[A_INIT_D], a[A_INIT_R] = initial
         a[A_TAUU_MAX], a[A_TAUR_MAX] = self.tau_u_max, self.tau_r_max
         a[A_DELTA_MAX] = math.radians(self.plane_max_deg)
         if self.plane_map == "constant":

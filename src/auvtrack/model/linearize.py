@@ -30,6 +30,33 @@ def cruise_point(params: VehicleParams, speed: float, heading: float = 0.0) -> t
     return state, np.array([tau_u, 0.0, 0.0])
 
 
+def trim_inputs(params: VehicleParams, state) -> np.ndarray:
+    """Inputs that hold the body velocities of ``state`` steady (the trim of a trimmed start).
+
+    Derived from :func:`auvtrack.model.derivatives`, not re-typed: the inputs enter the velocity equations
+    affinely, so ``tau = argmin |f_nu(state, 0) + B_nu tau|`` (least squares; exact when the velocities can be
+    held by the three actuated degrees of freedom, e.g. straight flight at any speed and pitch).
+
+    Parameters
+    ----------
+    params : VehicleParams
+    state : array_like, shape (10,)
+        ``[x, y, z, theta, psi, u, v, w, q, r]`` (m, rad, m/s, rad/s).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``[tau_u, tau_q, tau_r]`` in N, N m, N m.
+    """
+    from auvtrack.model.dynamics import N_INPUTS, derivatives
+
+    x = np.asarray(state, dtype=float)
+    free = derivatives(x, np.zeros(N_INPUTS), params)[5:]
+    columns = np.stack([derivatives(x, np.eye(N_INPUTS)[j], params)[5:] - free for j in range(N_INPUTS)], axis=1)
+    tau, *_ = np.linalg.lstsq(columns, -free, rcond=None)
+    return tau
+
+
 def linearize(
     params: VehicleParams,
     state=None,

@@ -148,6 +148,7 @@ def scenario_runs(
             guidance=scenario.guidance,
             config={"scenario": scenario.name, "controller": name, "vehicle": plant.model_dump()},
             path=scenario.reference.path,
+            start=scenario.initial.start,
         )
         for name in names
     ]

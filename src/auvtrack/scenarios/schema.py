@@ -18,7 +18,18 @@ from pydantic import ConfigDict, Field, model_validator
 
 from auvtrack.config import Config
 from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
-from auvtrack.disturbance.waves import D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_WAVE_ON, D_X_MAX, D_X_MIN, N_DIST
+from auvtrack.disturbance.waves import (
+    D_AU,
+    D_AV,
+    D_FREQ,
+    D_PHASE_REF,
+    D_PHASE_U,
+    D_PHASE_V,
+    D_WAVE_ON,
+    D_X_MAX,
+    D_X_MIN,
+    N_DIST,
+)
 from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.dynamics import STATE_NAMES
@@ -81,8 +92,16 @@ class VehicleSpec(Config):
 
 
 class Initial(Config):
-    """Initial state (angles in degrees at this boundary)."""
+    """Initial state (angles in degrees at this boundary) and how the autopilot starts.
 
+    ``start = "trim"`` (default): the run starts in trim at the initial state. The actuators hold the forces and
+    moments that keep the initial velocities steady (:func:`auvtrack.model.trim_inputs`), every integrator (PID,
+    FAPID) and incremental FLC starts from that command, and the depth loop from the initial pitch, so nothing
+    moves until a reference does. ``"cold"``: integrators and actuators start at zero (the first version's
+    behaviour: a vehicle at cruise speed with zero thrust first slows down).
+    """
+
+    start: Literal["trim", "cold"] = Field("trim", description="Trimmed (bumpless) or cold start.")
     x: float = 0.0
     y: float = 0.0
     z: float = 0.0
@@ -96,7 +115,7 @@ class Initial(Config):
 
     def vector(self) -> np.ndarray:
         """The state vector in kernel order and SI units."""
-        d = self.model_dump()
+        d = self.model_dump(exclude={"start"})
         d["theta"], d["psi"] = math.radians(d.pop("theta_deg")), math.radians(d.pop("psi_deg"))
         return np.array([d[k] for k in STATE_NAMES], dtype=float)
 
@@ -129,6 +148,11 @@ class Waves(Config):
     phase_v_deg: float = Field(90.0, description="Sway phase [deg]; the paper only says 'a phase difference'.")
     x_min: float = Field(60.0, description="Window start [m].")
     x_max: float = Field(120.0, description="Window end [m].")
+    phase_reference: Literal["window_entry", "time"] = Field(
+        "window_entry",
+        description="t = 0 of the wave phase: the first sample inside the window (every controller meets the "
+        "same wave), or absolute time (each vehicle meets the wave at the phase its arrival time gives).",
+    )
 
     def pack(self) -> np.ndarray:
         """Packed vector (N_DIST) for the kernel."""
@@ -137,6 +161,7 @@ class Waves(Config):
         d[D_AU], d[D_AV], d[D_FREQ] = self.amplitude_u, self.amplitude_v, self.frequency
         d[D_PHASE_U], d[D_PHASE_V] = math.radians(self.phase_u_deg), math.radians(self.phase_v_deg)
         d[D_X_MIN], d[D_X_MAX] = self.x_min, self.x_max
+        d[D_PHASE_REF] = 1.0 if self.phase_reference == "window_entry" else 0.0
         return d
 
 

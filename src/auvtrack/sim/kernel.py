@@ -38,11 +38,20 @@ from auvtrack.control.laws import (
     reference_rates,
     wrap_angle,
 )
-from auvtrack.disturbance.waves import wave_acceleration
+from auvtrack.disturbance.waves import D_PHASE_REF, wave_acceleration, wave_phase_reference
 from auvtrack.fuzzy.compiled import exact_work_size
 from auvtrack.guidance.paths import PATH_NONE, path_offset
 from auvtrack.guidance.pursuit import pursuit_heading
-from auvtrack.model.actuators import A_DELTA_MAX, A_TAUR_MAX, A_TAUU_MAX, actuator_step, plane_gain
+from auvtrack.model.actuators import (
+    A_DELTA_MAX,
+    A_INIT_D,
+    A_INIT_R,
+    A_INIT_U,
+    A_TAUR_MAX,
+    A_TAUU_MAX,
+    actuator_step,
+    plane_gain,
+)
 from auvtrack.model.dynamics import model_rhs
 
 L_SPEED, L_DEPTH, L_PITCH, L_HEADING = 0, 1, 2, 3
@@ -86,27 +95,28 @@ MAX_PITCH = math.radians(85.0)  # psi' = r / cos(theta) is singular at 90 deg
 
 
 @njit(cache=True, inline="always")
-def _rhs(t, s, tau_u, tau_q, tau_r, p, d, out):
+def _rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, out):
     model_rhs(s, tau_u, tau_q, tau_r, p, out)
-    au, av = wave_acceleration(d, t, s[0])
+    au, av = wave_acceleration(d, t, s[0], t0)
     out[5] += au
     out[6] += av
 
 
 @njit(cache=True, _nrt=False)
-def rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, k1, k2, k3, k4, tmp):
-    """One classical RK4 step of size h [s] of the model (+ disturbance) with the inputs held; s updated in place."""
+def rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, t0, k1, k2, k3, k4, tmp):
+    """One classical RK4 step of size h [s] of the model (+ disturbance, phase reference t0 [s]) with the inputs
+    held; s updated in place."""
     n = s.shape[0]
-    _rhs(t, s, tau_u, tau_q, tau_r, p, d, k1)
+    _rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, k1)
     for i in range(n):
         tmp[i] = s[i] + 0.5 * h * k1[i]
-    _rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, k2)
+    _rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, t0, k2)
     for i in range(n):
         tmp[i] = s[i] + 0.5 * h * k2[i]
-    _rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, k3)
+    _rhs(t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, t0, k3)
     for i in range(n):
         tmp[i] = s[i] + h * k3[i]
-    _rhs(t + h, tmp, tau_u, tau_q, tau_r, p, d, k4)
+    _rhs(t + h, tmp, tau_u, tau_q, tau_r, p, d, t0, k4)
     for i in range(n):
         s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -147,6 +157,8 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
     n_rec = rec_s.shape[0]
     h = ts / n_sub
     psi_ref = s[4]
+    act[0], act[1], act[2] = a[A_INIT_U], a[A_INIT_D], a[A_INIT_R]  # trim (or zero: cold start)
+    wave_t0 = -1.0 if d[D_PHASE_REF] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
     for i in range(acc.shape[0]):
         acc[i] = 0.0
     for k in range(n_steps):
@@ -243,8 +255,9 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
                     rec_g[row, SG_GAINS + 3 * lp + 1] = cs[lp, S_KI]
                     rec_g[row, SG_GAINS + 3 * lp + 2] = cs[lp, S_KD]
         # integrate the model over the sample with the inputs held
+        wave_t0 = wave_phase_reference(d, wave_t0, t, s[0])
         for _ in range(n_sub):
-            rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, k1, k2, k3, k4, tmp)
+            rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, wave_t0, k1, k2, k3, k4, tmp)
             t += h
         if _diverged(s):
             acc[A_DIVERGED] = 1.0

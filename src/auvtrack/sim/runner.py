@@ -15,7 +15,8 @@ import numpy as np
 
 from auvtrack.control.spec import Autopilot
 from auvtrack.fuzzy.compiled import empty_bank
-from auvtrack.model.actuators import ActuatorConfig
+from auvtrack.model.actuators import ActuatorConfig, plane_gain
+from auvtrack.model.linearize import trim_inputs
 from auvtrack.model.params import VehicleParams
 from auvtrack.scenarios.references import Path
 from auvtrack.scenarios.schema import Guidance, References, Simulation, Waves
@@ -75,11 +76,31 @@ class RunSpec:
     guidance: Guidance = field(default_factory=Guidance)
     config: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None  # the horizontal path y = f(x), for the cross-track metrics (None: no path)
+    start: str = "trim"  # "trim": actuators and integrators start at the trim of x0; "cold": at zero
 
     @property
     def tracks_path(self) -> bool:
         """The run follows a path, so position and cross-track errors are meaningful."""
         return self.path is not None
+
+
+def start_state(spec: RunSpec) -> tuple[dict[str, float], tuple[float, float, float]]:
+    """Trim command of each loop and initial actuator states ``(tau_u [N], delta [rad], tau_r [N m])`` of a run.
+
+    A trimmed start holds :func:`auvtrack.model.trim_inputs` of the plant at ``x0`` (saturated to the actuator
+    limits), and the depth loop's output (the pitch reference) starts at the initial pitch; a cold start is zero.
+    """
+    if spec.start != "trim":
+        return {}, (0.0, 0.0, 0.0)
+    a = spec.actuators
+    tau = trim_inputs(spec.plant, spec.x0)
+    tau_u = min(max(float(tau[0]), -a.tau_u_max), a.tau_u_max)
+    tau_r = min(max(float(tau[2]), -a.tau_r_max), a.tau_r_max)
+    gain = plane_gain(a.pack(), float(spec.x0[5]))
+    dmax = math.radians(a.plane_max_deg)
+    delta = min(max(float(tau[1]) / gain, -dmax), dmax) if abs(gain) > 1e-9 else 0.0
+    loops = {"speed": tau_u, "pitch": gain * delta, "heading": tau_r, "depth": float(spec.x0[3])}
+    return loops, (tau_u, delta, tau_r)
 
 
 def _uses_fuzzy(autopilot: Autopilot) -> bool:
@@ -112,12 +133,13 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
         guid[i, G_MIN_DIST] = s.guidance.min_distance
         if s.path is not None:
             guid[i, G_PATH_KIND : G_PATH_WL + 1] = s.path.pack()
+    starts = [start_state(s) for s in specs]
     return dict(
         x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
         vp=np.stack([s.plant.pack() for s in specs]),
         vc=np.stack([s.model.pack() for s in specs]),
-        act=np.stack([s.actuators.pack() for s in specs]),
-        ctl=np.stack([s.autopilot.pack(s.actuators, edges) for s in specs]),
+        act=np.stack([s.actuators.pack(act0) for s, (_, act0) in zip(specs, starts, strict=True)]),
+        ctl=np.stack([s.autopilot.pack(s.actuators, edges, trim) for s, (trim, _) in zip(specs, starts, strict=True)]),
         bank=bank,
         refs=np.stack(stack),
         ref_idx=ref_idx,
