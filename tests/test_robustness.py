@@ -7,10 +7,15 @@ message on stderr names the culprit, that no traceback is printed, and that noth
 
 from __future__ import annotations
 
+import json
+import shutil
 import sys
 from importlib import resources
 from pathlib import Path
 
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from auvtrack.cli import main
@@ -117,15 +122,14 @@ def test_oversized_run_in_a_scenario_file(cli, tmp_path):
 def test_memory_limit_can_be_raised_and_lowered(cli, tmp_path, monkeypatch):
     from auvtrack.sim.limits import estimate_bytes
 
-    sc = load_scenario("paper/speed", ["simulation.duration=20"])
+    sc = load_scenario("paper/speed")
     need = estimate_bytes(sc.simulation, len(sc.compare))
     assert need > 0
     monkeypatch.setenv("AUVTRACK_MAX_MEMORY_GB", str(need / 2**30 / 2))  # half of what it needs: refused
-    refused(cli("run", "paper/speed", "--set", "simulation.duration=20", "--out", tmp_path / "a", "--no-figure"),
-            "GiB", "AUVTRACK_MAX_MEMORY_GB")  # fmt: skip
+    refused(cli("run", "paper/speed", "--out", tmp_path / "a", "--no-figure"), "GiB", "AUVTRACK_MAX_MEMORY_GB")
     assert not (tmp_path / "a").exists()
     monkeypatch.setenv("AUVTRACK_MAX_MEMORY_GB", str(need / 2**30 * 2))  # twice: runs
-    code, _, err = cli("run", "paper/speed", "--set", "simulation.duration=20", "--out", tmp_path / "b", "--no-figure")
+    code, _, err = cli("run", "paper/speed", "--out", tmp_path / "b", "--no-figure")
     assert code == 0, err
     monkeypatch.setenv("AUVTRACK_MAX_MEMORY_GB", "lots")
     refused(cli("run", "paper/speed", "--out", tmp_path / "c"), "AUVTRACK_MAX_MEMORY_GB", "lots")
@@ -156,6 +160,148 @@ def test_oversized_campaign_is_refused_before_its_directory_exists(cli, tmp_path
     out = tmp_path / "camp"
     refused(cli("campaign", campaign_file(tmp_path, text), "--out", out), "simulation.duration", "GiB", "chunk")
     assert not out.exists()
-    short = CAMPAIGN.replace('"simulation.duration" = 5.0', '"simulation.duration" = 0.01')
+    short = CAMPAIGN.replace('"simulation.duration" = 5.0', '"simulation.duration" = 0.0001')
     refused(cli("campaign", campaign_file(tmp_path, short), "--out", out), "simulation.duration")
     assert not out.exists()
+
+
+# ------------------------------------------------------------------ 2./3. damaged campaign folders, foreign chunks
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished campaign directory (4 runs in 2 chunks) and one of the same file with another seed."""
+    from auvtrack.campaign import load_campaign, run_campaign
+
+    root = tmp_path_factory.mktemp("campaigns")
+    spec = campaign_file(root)
+    run_campaign(load_campaign(spec), root / "done", progress=False)
+    other = campaign_file(root, CAMPAIGN.replace("seed = 3", "seed = 4"), name="other.toml")
+    run_campaign(load_campaign(other), root / "other", progress=False)
+    return root
+
+
+@pytest.fixture
+def camp(finished, tmp_path):
+    """A fresh copy of the finished campaign directory, its campaign file, and the other seed's directory."""
+    shutil.copytree(finished / "done", tmp_path / "done")
+    return tmp_path / "done", finished / "c.toml", finished / "other"
+
+
+def _snapshot(path: Path) -> dict[str, bytes]:
+    return {f: (path / f).read_bytes() for f in _files(path)}
+
+
+def _damage(path: Path, how: str) -> None:
+    data = path.read_bytes()
+    if how == "truncated":
+        path.write_bytes(data[: len(data) // 2])
+    elif how == "empty":
+        path.write_bytes(b"")
+    elif how == "not parquet":
+        path.write_text("run,controller\n0,PID\n")
+    elif how == "directory":
+        path.unlink()
+        path.mkdir()
+        (path / "x").write_text("x")
+
+
+@pytest.mark.parametrize("how", ["truncated", "empty", "not parquet", "directory"])
+def test_damaged_chunk_is_named_on_resume_and_report(cli, camp, how):
+    out, spec, _ = camp
+    (out / "results.parquet").unlink()  # an interrupted campaign: the chunks are all there is
+    chunk = out / "chunks" / "chunk_00001.parquet"
+    _damage(chunk, how)
+    before = _snapshot(out)
+    err = refused(cli("campaign", spec, "--out", out), "chunk_00001.parquet", "delete this chunk")
+    assert "Parquet" in err
+    refused(cli("campaign", "report", out), "chunk_00001.parquet", "delete this chunk")
+    assert _snapshot(out) == before  # nothing written, nothing half-written
+    shutil.rmtree(chunk) if chunk.is_dir() else chunk.unlink()  # doing what the message says works
+    code, stdout, err = cli("campaign", spec, "--out", out)
+    assert code == 0, err
+    assert "1 chunk(s) already done, 1 computed" in stdout
+
+
+@pytest.mark.parametrize("how", ["truncated", "empty", "not parquet"])
+def test_damaged_results_file_is_named(cli, camp, how):
+    out, spec, _ = camp
+    _damage(out / "results.parquet", how)
+    refused(cli("campaign", "report", out), "results.parquet", "delete it")
+    assert not (out / "summary.json").exists()
+    code, _, err = cli("campaign", spec, "--out", out)  # a rerun re-assembles it from the verified chunks
+    assert code == 0, err
+    assert len(pd.read_parquet(out / "results.parquet")) == 8
+
+
+@pytest.mark.parametrize("rows", ["duplicated", "missing"])
+def test_chunk_with_duplicated_or_missing_rows(cli, camp, rows):
+    out, spec, _ = camp
+    (out / "results.parquet").unlink()
+    chunk = out / "chunks" / "chunk_00000.parquet"
+    table = pq.read_table(chunk)
+    table = pa.concat_tables([table, table.slice(0, 1)]) if rows == "duplicated" else table.slice(1)
+    pq.write_table(table, chunk)  # keeps the provenance metadata: only the rows are wrong
+    err = refused(cli("campaign", spec, "--out", out), "chunk_00000.parquet", "delete this chunk")
+    assert ("1 duplicated" if rows == "duplicated" else "1 missing") in err
+    refused(cli("campaign", "report", out), "chunk_00000.parquet", "rows")
+
+
+@pytest.mark.parametrize(
+    ("edit", "said"),
+    [
+        (lambda m: m.pop("campaign"), "missing key(s) campaign"),
+        (lambda m: [m.pop("spec_hash"), m.pop("chunk_size")], "spec_hash, chunk_size"),
+        (lambda m: m["campaign"].update(runs="many"), "runs"),
+        (lambda m: m["campaign"].update(seed=99), "spec hash does not match"),
+    ],
+)
+def test_manifest_with_missing_or_edited_keys(cli, camp, edit, said):
+    out, spec, _ = camp
+    manifest = json.loads((out / "campaign.json").read_text())
+    edit(manifest)
+    (out / "campaign.json").write_text(json.dumps(manifest))
+    before = _snapshot(out)
+    refused(cli("campaign", "report", out), "campaign.json", said, "delete the directory")
+    if said != "runs" and "spec hash" not in said:
+        refused(cli("campaign", spec, "--out", out), "campaign.json", said)
+    assert _snapshot(out) == before
+
+
+@pytest.mark.parametrize("text", ["", "[1, 2]", "{not json", "\x00\xff"])
+def test_unreadable_manifest(cli, camp, text):
+    out, spec, _ = camp
+    (out / "campaign.json").write_bytes(text.encode("latin-1"))
+    refused(cli("campaign", "report", out), "campaign.json", "damaged campaign manifest")
+    refused(cli("campaign", spec, "--out", out), "campaign.json", "damaged campaign manifest")
+
+
+def test_chunk_of_another_campaign_is_refused_not_merged(cli, camp):
+    out, spec, other = camp
+    (out / "results.parquet").unlink()
+    shutil.copy(other / "chunks" / "chunk_00001.parquet", out / "chunks" / "chunk_00001.parquet")
+    before = _snapshot(out)
+    refused(cli("campaign", spec, "--out", out), "chunk_00001.parquet", "another campaign", "delete this chunk")
+    refused(cli("campaign", "report", out), "chunk_00001.parquet", "another campaign")
+    assert _snapshot(out) == before and not (out / "results.parquet").exists()
+
+
+def test_chunk_moved_to_another_index_or_without_provenance_is_refused(cli, camp):
+    out, spec, _ = camp
+    chunks = out / "chunks"
+    (out / "results.parquet").unlink()
+    shutil.copy(chunks / "chunk_00000.parquet", chunks / "chunk_00001.parquet")  # right campaign, wrong runs
+    refused(cli("campaign", spec, "--out", out), "chunk_00001.parquet", "holds chunk 0")
+    pd.read_parquet(chunks / "chunk_00000.parquet").to_parquet(chunks / "chunk_00001.parquet")  # metadata lost
+    refused(cli("campaign", spec, "--out", out), "chunk_00001.parquet", "no campaign provenance")
+    shutil.copy(chunks / "chunk_00000.parquet", chunks / "chunk_00007.parquet")  # beyond the campaign
+    (chunks / "chunk_00001.parquet").unlink()
+    refused(cli("campaign", spec, "--out", out), "chunk_00007.parquet", "beyond")
+
+
+def test_chunk_files_carry_spec_hash_and_run_range(camp):
+    out, _, other = camp
+    manifest = json.loads((out / "campaign.json").read_text())
+    for k, runs in ((0, [0, 2]), (1, [2, 4])):
+        meta = json.loads(pq.read_schema(out / "chunks" / f"chunk_{k:05d}.parquet").metadata[b"auvtrack.chunk"])
+        assert meta["spec_hash"] == manifest["spec_hash"] and meta["chunk"] == k and meta["runs"] == runs
+    theirs = json.loads(pq.read_schema(other / "chunks" / "chunk_00000.parquet").metadata[b"auvtrack.chunk"])
+    assert theirs["spec_hash"] != manifest["spec_hash"]

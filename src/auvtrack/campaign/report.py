@@ -34,22 +34,50 @@ from auvtrack.io import atomic_write, atomic_write_text
 PERCENTILES = (5, 25, 50, 75, 95)
 
 
-def load_results(directory: str | Path) -> Any:
+def _read_results(path: Path, plan: CampaignPlan) -> Any:
+    """``results.parquet`` after checking it is readable, made by this campaign and complete."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fix = "delete it: running the campaign again into this directory re-assembles it from the chunks"
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, ValueError, OSError) as exc:
+        if isinstance(exc, PermissionError):
+            raise
+        raise ConfigError(str(path), None, f"not a readable Parquet file (damaged: {exc}); {fix}") from None
+    made_by = (table.schema.metadata or {}).get(b"auvtrack.spec_hash", b"").decode(errors="replace")
+    if made_by != plan.spec_hash:
+        raise ConfigError(str(path), None, f"was not assembled from this campaign (spec hash {made_by[:12] or 'none'} "
+                          f"!= {plan.spec_hash[:12]}); {fix}")  # fmt: skip
+    df = table.to_pandas()
+    c = plan.campaign
+    if len(df) != c.runs * len(c.controllers) or df.duplicated(["run", "controller"]).any():
+        raise ConfigError(str(path), None, f"holds {len(df)} rows, not one per run and controller "
+                          f"({c.runs} x {len(c.controllers)}); {fix}")  # fmt: skip
+    return df
+
+
+def load_results(directory: str | Path, plan: CampaignPlan | None = None) -> Any:
     """The campaign table of ``directory``: ``results.parquet``, or the finished chunks of an unfinished campaign.
 
-    ``df.attrs["complete"]`` tells which.
+    ``df.attrs["complete"]`` tells which. Every file read is checked against the campaign of the directory's
+    manifest (``plan``, read from it when not given): a damaged or foreign file is a :class:`ConfigError` naming it.
     """
     import pandas as pd
 
+    from auvtrack.campaign.runner import read_chunk
+
     directory = Path(directory)
+    plan = plan if plan is not None else plan_from_directory(directory)
     if (directory / RESULTS).is_file():
-        df = pd.read_parquet(directory / RESULTS)
+        df = _read_results(directory / RESULTS, plan)
         df.attrs["complete"] = True
         return df
     done = sorted(finished_chunks(directory))
     if not (directory / CHUNK_DIR).is_dir() or not done:
         raise ConfigError("directory", str(directory), "holds no campaign results (no results.parquet or chunks)")
-    df = pd.concat([pd.read_parquet(chunk_path(directory, k)) for k in done], ignore_index=True)
+    df = pd.concat([read_chunk(chunk_path(directory, k), plan, k) for k in done], ignore_index=True)
     df.attrs["complete"] = False
     return df
 
@@ -267,7 +295,7 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
     directory = Path(directory)
     plan = plan_from_directory(directory)
     c = plan.campaign
-    df = load_results(directory)
+    df = load_results(directory, plan)
     metrics = list(c.metrics) or [primary_metric(plan)]
     summary = summarize(df, c.controllers, metrics, seed=c.seed, n_boot=c.bootstrap)
     summary["complete"] = bool(df.attrs.get("complete", False))

@@ -13,8 +13,13 @@ The output directory::
     DIR/results.parquet          every chunk, one row per (run, controller), once all chunks are done
 
 A chunk file exists only if its chunk finished, so rerunning the same campaign into the same directory computes
-only the missing chunks; a different campaign (another spec hash) is refused. Chunk files are written by the
-process that runs :func:`run_campaign` (the workers return tables), so a cluster needs no shared file system.
+only the missing chunks; a different campaign (another spec hash) is refused. Every chunk file carries its
+provenance in its Parquet schema metadata (key ``auvtrack.chunk``: the spec hash of the campaign that made it, its
+chunk index and its run range). Resuming checks every chunk file first and refuses, naming the file and saying to
+delete it (it is then recomputed), one that is not a readable Parquet file, was made by another campaign (copied
+in by hand, another seed), covers other runs, or does not hold each of its (run, controller) rows exactly once.
+Chunk files are written by the process that runs :func:`run_campaign` (the workers return tables), so a cluster
+needs no shared file system.
 
 Row columns: ``run``, ``controller``, ``chunk``, every sampled parameter (``vehicle.*`` scale factors,
 ``initial.*``, ``waves.*``, ``scenario.*``), every metric of :func:`auvtrack.sim.result.summarize_accumulators`
@@ -313,15 +318,104 @@ def finished_chunks(out: str | Path) -> set[int]:
     return done
 
 
+MANIFEST_KEYS = ("spec_hash", "chunk_size", "n_chunks", "runs", "controllers", "campaign", "scenario")
+_MANIFEST_FIX = "restore it, or delete the directory and run the campaign again"
+
+
 def read_manifest(out: str | Path) -> dict[str, Any]:
-    """The manifest of a campaign directory (:class:`ConfigError` if ``out`` is not one)."""
+    """The manifest of a campaign directory (:class:`ConfigError` naming the file if it is absent or damaged)."""
     path = Path(out) / MANIFEST
     if not path.is_file():
         raise ConfigError("directory", str(out), f"is not a campaign directory (no {MANIFEST})")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ConfigError("directory", str(path), f"corrupt manifest: {exc}") from None
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(path), None, f"damaged campaign manifest (not JSON: {exc}); {_MANIFEST_FIX}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(str(path), None, f"damaged campaign manifest (not a JSON object); {_MANIFEST_FIX}")
+    missing = [k for k in MANIFEST_KEYS if k not in data]
+    if missing:
+        raise ConfigError(
+            str(path), None, f"damaged campaign manifest: missing key(s) {', '.join(missing)}; {_MANIFEST_FIX}"
+        )
+    return data
+
+
+# ------------------------------------------------------------------ chunk files and their provenance
+CHUNK_META = "auvtrack.chunk"  # Parquet schema metadata key of a chunk file: JSON provenance (module doc)
+_DELETE_CHUNK = "delete this chunk file to have it recomputed"
+
+
+def _chunk_provenance(plan: CampaignPlan, chunk: int) -> dict[str, Any]:
+    runs = plan.campaign.chunk_runs(chunk)
+    return {"spec_hash": plan.spec_hash, "chunk": chunk, "runs": [runs.start, runs.stop], "version": __version__}
+
+
+def read_chunk(path: str | Path, plan: CampaignPlan, chunk: int) -> Any:
+    """The table of a chunk file after checking it belongs to chunk ``chunk`` of ``plan`` (module doc).
+
+    Raises :class:`ConfigError` naming the file, what is wrong and what to do when the file is not a readable
+    Parquet file, carries no or another campaign's provenance, covers other runs, or misses or repeats a row.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    try:
+        if not path.is_file():
+            raise ValueError("not a regular file")
+        table = pq.read_table(path)
+    except (pa.ArrowException, ValueError, OSError) as exc:
+        if isinstance(exc, PermissionError):
+            raise
+        raise ConfigError(str(path), None, f"not a readable Parquet file (truncated, empty or damaged: {exc}); "
+                          f"{_DELETE_CHUNK}") from None  # fmt: skip
+    raw = (table.schema.metadata or {}).get(CHUNK_META.encode())
+    try:
+        prov = json.loads(raw) if raw is not None else None
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        prov = None
+    if not isinstance(prov, dict):
+        raise ConfigError(str(path), None, f"carries no campaign provenance (not written by this campaign); "
+                          f"{_DELETE_CHUNK}")  # fmt: skip
+    want = _chunk_provenance(plan, chunk)
+    if prov.get("spec_hash") != want["spec_hash"]:
+        raise ConfigError(
+            str(path), None,
+            f"was made by another campaign (spec hash {str(prov.get('spec_hash'))[:12]} != {plan.spec_hash[:12]}: "
+            f"another seed, scenario or distribution); {_DELETE_CHUNK}",
+        )  # fmt: skip
+    if prov.get("chunk") != chunk or prov.get("runs") != want["runs"]:
+        raise ConfigError(
+            str(path), None,
+            f"holds chunk {prov.get('chunk')} (runs {prov.get('runs')}), not chunk {chunk} (runs {want['runs']}); "
+            f"{_DELETE_CHUNK}",
+        )  # fmt: skip
+    df = table.to_pandas()
+    expected = {(i, ctrl) for i in plan.campaign.chunk_runs(chunk) for ctrl in plan.campaign.controllers}
+    if not {"run", "controller"} <= set(df.columns):
+        raise ConfigError(str(path), None, f"has no run/controller columns; {_DELETE_CHUNK}")
+    pairs = list(zip(df["run"].tolist(), df["controller"].tolist(), strict=True))
+    if len(pairs) != len(expected) or set(pairs) != expected:
+        dup = len(pairs) - len(set(pairs))
+        raise ConfigError(
+            str(path), None,
+            f"holds {len(pairs)} rows ({dup} duplicated, {len(expected - set(pairs))} missing) where chunk {chunk} "
+            f"has {len(expected)} (one per run and controller); {_DELETE_CHUNK}",
+        )  # fmt: skip
+    return df
+
+
+def verify_chunks(out: str | Path, plan: CampaignPlan) -> set[int]:
+    """Check every chunk file of a campaign directory with :func:`read_chunk`; returns the finished chunks."""
+    done = finished_chunks(out)
+    for k in sorted(done):
+        if k >= plan.campaign.n_chunks:
+            n = plan.campaign.n_chunks
+            reason = f"is beyond the campaign's {n} chunk(s); {_DELETE_CHUNK}"
+            raise ConfigError(str(chunk_path(Path(out), k)), None, reason)
+        read_chunk(chunk_path(Path(out), k), plan, k)
+    return done
 
 
 def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
@@ -347,7 +441,7 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
                 f"differs from the chunk size {old.get('chunk_size')} of the campaign already in {out}; "
                 "rerun with that chunk size to continue it",
             )  # fmt: skip
-        return {k for k in finished_chunks(out) if k < c.n_chunks}
+        return verify_chunks(out, plan)  # before computing anything: a damaged or foreign chunk is named now
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigError("out", str(out), "exists and is not a campaign directory (choose a new or empty one)")
     manifest = {
@@ -369,12 +463,26 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
 def plan_from_directory(out: str | Path) -> CampaignPlan:
     """The plan recorded in a campaign directory's manifest (for the report and re-simulations)."""
     m = read_manifest(out)
-    return plan_from_payload({"campaign": m["campaign"], "scenario": m["scenario"], "hash": m["spec_hash"]})
+    path = Path(out) / MANIFEST
+    try:
+        plan = plan_from_payload({"campaign": m["campaign"], "scenario": m["scenario"], "hash": m["spec_hash"]})
+    except (ConfigError, TypeError) as exc:
+        raise ConfigError(str(path), None, f"damaged campaign manifest ({exc}); {_MANIFEST_FIX}") from None
+    if spec_hash(plan.campaign, plan.scenario_data) != plan.spec_hash:
+        raise ConfigError(str(path), None, f"damaged campaign manifest (its spec hash does not match the campaign it "
+                          f"records: edited by hand?); {_MANIFEST_FIX}")  # fmt: skip
+    return plan
 
 
-def write_chunk(out: str | Path, chunk: int, table: Any) -> Path:
-    """Write one chunk's table atomically (temporary file, then rename)."""
-    return atomic_write(chunk_path(Path(out), chunk), lambda p: table.to_parquet(p, index=False))
+def write_chunk(out: str | Path, chunk: int, table: Any, plan: CampaignPlan) -> Path:
+    """Write one chunk's table atomically (temporary file, then rename), with its provenance (module doc)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    arrow = pa.Table.from_pandas(table, preserve_index=False)
+    meta = {CHUNK_META: json.dumps(_chunk_provenance(plan, chunk))}
+    arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **meta})
+    return atomic_write(chunk_path(Path(out), chunk), lambda p: pq.write_table(arrow, p))
 
 
 def assemble(out: str | Path, plan: CampaignPlan) -> Any:
@@ -387,13 +495,14 @@ def assemble(out: str | Path, plan: CampaignPlan) -> Any:
     c = plan.campaign
     missing = sorted(set(range(c.n_chunks)) - finished_chunks(out))
     if missing:
-        raise RuntimeError(f"campaign incomplete: chunks {missing[:10]} missing")
-    df = pd.concat([pd.read_parquet(chunk_path(out, k)) for k in range(c.n_chunks)], ignore_index=True)
+        raise ConfigError(str(out / CHUNK_DIR), None, f"campaign incomplete: chunk(s) {missing[:10]} missing; "
+                          "rerun the campaign to compute them")  # fmt: skip
+    df = pd.concat([read_chunk(chunk_path(out, k), plan, k) for k in range(c.n_chunks)], ignore_index=True)
     order = {name: i for i, name in enumerate(c.controllers)}
     df = df.sort_values(["run", "controller"], key=lambda s: s.map(order) if s.name == "controller" else s)
     df = df.reset_index(drop=True)
     pairs = set(zip(df["run"], df["controller"], strict=True))
-    if len(df) != c.runs * len(c.controllers) or len(pairs) != len(df):
+    if len(df) != c.runs * len(c.controllers) or len(pairs) != len(df):  # read_chunk checked each: cannot happen
         raise RuntimeError(f"campaign table has {len(df)} rows for {c.runs} runs x {len(c.controllers)} controllers")
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = {"auvtrack.spec_hash": plan.spec_hash, "auvtrack.version": __version__,
@@ -535,7 +644,7 @@ def run_campaign(
         def on_done(k: int, table: Any) -> None:
             if len(table) != len(campaign.chunk_runs(k)) * n_ctrl:
                 raise RuntimeError(f"chunk {k} returned {len(table)} rows")
-            write_chunk(out, k, table)
+            write_chunk(out, k, table, plan)
             computed.append(k)
             bar.advance(task, len(campaign.chunk_runs(k)))
             if on_chunk is not None:
