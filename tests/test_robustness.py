@@ -8,6 +8,7 @@ message on stderr names the culprit, that no traceback is printed, and that noth
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import sys
 from importlib import resources
@@ -19,6 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from auvtrack.cli import main
+from auvtrack.errors import ConfigError
 from auvtrack.scenarios.loader import load_scenario
 
 PAPER = Path(str(resources.files("auvtrack.scenarios").joinpath("paper")))
@@ -59,7 +61,7 @@ def refused(result, *names: str, code: int = 2) -> str:
     return err
 
 
-def scenario_file(tmp_path: Path, base: str = "speed", name: str = "s.toml", **replace: str) -> Path:
+def scenario_file(tmp_path: Path, base: str = "speed", file: str = "s.toml", **replace: str) -> Path:
     """A copy of a shipped paper scenario with lines ``key = ...`` replaced (or appended at the top)."""
     text = (PAPER / f"{base}.toml").read_text()
     lines = text.splitlines()
@@ -69,7 +71,7 @@ def scenario_file(tmp_path: Path, base: str = "speed", name: str = "s.toml", **r
             lines[hits[0]] = line
         else:
             lines.insert(0, line)
-    path = tmp_path / name
+    path = tmp_path / file
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -305,3 +307,57 @@ def test_chunk_files_carry_spec_hash_and_run_range(camp):
         assert meta["spec_hash"] == manifest["spec_hash"] and meta["chunk"] == k and meta["runs"] == runs
     theirs = json.loads(pq.read_schema(other / "chunks" / "chunk_00000.parquet").metadata[b"auvtrack.chunk"])
     assert theirs["spec_hash"] != manifest["spec_hash"]
+
+
+# ------------------------------------------------------------------ 4. nothing written outside --out
+BAD_NAMES = ["../x", "../../tmp/x", "a/b", "/abs", ".hidden", "", "a b", "x" * 101, "a..b", "..", "c:\\\\x"]
+
+
+@pytest.mark.parametrize("name", BAD_NAMES)
+def test_scenario_name_that_is_not_a_file_name(cli, tmp_path, name):
+    f = scenario_file(tmp_path, file=f"bad{BAD_NAMES.index(name)}.toml", **{"name": f"name = {json.dumps(name)}"})
+    before = _files(tmp_path)
+    err = refused(cli("run", f, "--out", tmp_path / "out", "--no-figure"), "name", "plain file name")
+    assert repr(name)[:40] in err
+    assert _files(tmp_path) == before  # nothing written, inside or outside --out
+
+
+@pytest.mark.parametrize("name", ["../x", "sub/x", ".."])
+def test_scenario_name_from_set_and_campaign_name(cli, tmp_path, name):
+    refused(cli("run", "paper/speed", "--set", f"name={json.dumps(name)}", "--out", tmp_path / "out"), "name")
+    text = CAMPAIGN.replace('name = "tiny"', f"name = {json.dumps(name)}")
+    refused(cli("campaign", campaign_file(tmp_path, text)), "name", "plain file name")
+    assert _files(tmp_path) == ["c.toml"] and not (tmp_path / "x").exists()
+    assert _files(cli.cwd) == []  # the default campaigns/<name> was not created
+
+
+@pytest.mark.parametrize("controller", ["../../evil", "a/b", "x\\y"])
+def test_controller_name_that_would_leave_out(cli, tmp_path, controller):
+    text = (PAPER / "speed.toml").read_text()
+    line = f'compare = ["PID", {json.dumps(controller)}]'
+    text = re.sub(r"^compare = .*$", lambda _: line, text, count=1, flags=re.M)
+    f = tmp_path / "s.toml"
+    f.write_text(text + f"\n[controllers.{json.dumps(controller)}]\ntheta_ref_limit_deg = 30.0\n")
+    assert json.dumps(controller) in f.read_text().split("[controllers")[0]  # the compare list was replaced
+    refused(cli("run", f, "--out", tmp_path / "out"), f"controller {controller}", "plain file name")
+    assert _files(tmp_path) == ["s.toml"]
+
+
+def test_link_inside_out_cannot_send_a_file_elsewhere(cli, tmp_path):
+    out, elsewhere = tmp_path / "out", tmp_path / "elsewhere.json"
+    out.mkdir()
+    elsewhere.write_text("keep me")
+    (out / "speed_summary.json").symlink_to(elsewhere)
+    refused(cli("run", "paper/speed", "--out", out, "--no-figure"), "outside the output directory")
+    assert elsewhere.read_text() == "keep me" and _files(out) == ["speed_summary.json"]
+
+
+def test_output_path_helper():
+    from auvtrack.io import output_path
+
+    assert output_path("o", "a.json") == Path("o/a.json")
+    assert output_path("o", "chunks", "c.parquet") == Path("o/chunks/c.parquet")
+    for parts in (("../a.json",), ("a", ".."), ("x/../../y",), ("",), ("/etc/passwd",)):
+        with pytest.raises(ConfigError) as info:
+            output_path("o", *parts, field="--thing")
+        assert info.value.field == "--thing"

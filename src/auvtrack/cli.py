@@ -65,10 +65,17 @@ def _save_figure(fig, path: Path) -> Path:
     return atomic_write(path, lambda p: fig.savefig(p, format=path.suffix.lstrip("."), dpi=110))
 
 
+def _run_targets(scenario_name: str, controllers, runs_dir: Path, fmt: str) -> list[Path]:
+    """The time-series file of each controller's run, each checked to stay inside ``runs_dir``."""
+    from auvtrack.io import output_path
+
+    return [output_path(runs_dir, f"{scenario_name}_{name}.{fmt}", field=f"controller {name}") for name in controllers]
+
+
 def _write_runs(outcome, runs_dir: Path, fmt: str) -> list[Path]:
+    targets = _run_targets(outcome.scenario.name, outcome.results, runs_dir, fmt)  # all checked before any is written
     written = []
-    for name, result in outcome.results.items():
-        target = runs_dir / f"{outcome.scenario.name}_{name}.{fmt}"
+    for target, result in zip(targets, outcome.results.values(), strict=True):
         written.append(result.to_parquet(target) if fmt == "parquet" else result.to_csv(target))
     return written
 
@@ -192,16 +199,19 @@ def run(
 
     check_memory(sc.simulation, len(controller or sc.compare), what="auvtrack run")  # before sampling anything
     from auvtrack.experiments import experiment_summary, run_experiment
-    from auvtrack.io import atomic_write_text
+    from auvtrack.io import atomic_write_text, output_path
 
+    # every output path is checked to stay inside --out before anything is simulated or written
+    _run_targets(sc.name, controller or sc.compare, out, fmt)
+    summary_file, figure_file = output_path(out, f"{sc.name}_summary.json"), output_path(out, f"{sc.name}.png")
     outcome = run_experiment(sc, list(controller) if controller else None)
     written = _write_runs(outcome, out, fmt)
     summary = experiment_summary(outcome)
-    atomic_write_text(out / f"{sc.name}_summary.json", json.dumps(summary, indent=2))
+    atomic_write_text(summary_file, json.dumps(summary, indent=2))
     if figure:
         from auvtrack.plots.experiments import plot_experiment
 
-        written.append(_save_figure(plot_experiment(outcome), out / f"{sc.name}.png"))
+        written.append(_save_figure(plot_experiment(outcome), figure_file))
     console = _console()
     console.print(_results_table([outcome]))
     for p in written:

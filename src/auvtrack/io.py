@@ -1,8 +1,14 @@
-"""Atomic file writing: a reader never sees a half-written output file."""
+"""File I/O at the edges: atomic writing, output paths that stay inside ``--out``, safe names, reading TOML.
+
+A reader never sees a half-written output file (:func:`atomic_write`); every writer of the CLI and of campaigns
+builds its paths with :func:`output_path`, so nothing is written outside the output directory whatever a name in a
+user's file says; names that become file names must pass :func:`check_file_name`.
+"""
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 import tomllib
 from collections.abc import Callable, Iterable
@@ -63,3 +69,48 @@ def locate_data_file(
     if found is None:
         raise ConfigError(field, str(source), f"no such file or shipped {field} (shipped: {', '.join(shipped())})")
     return found
+
+
+# a name that becomes (part of) a file name: one plain path component, portable across file systems
+_FILE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+
+
+FILE_NAME_RULE = (
+    "must be a plain file name: 1-100 letters, digits, '_', '.', '+', '-', starting with a letter or digit "
+    "(no '/', '..' or spaces), since it names output files"
+)
+
+
+def is_file_name(value: object) -> bool:
+    """``value`` is a plain file-name-safe token (:data:`FILE_NAME_RULE`).
+
+    Allowed: 1 to 100 letters, digits, ``_ . + -``, starting with a letter or digit (so no ``/``, backslash,
+    ``..``, spaces, hidden or empty names).
+    """
+    return isinstance(value, str) and _FILE_NAME.fullmatch(value) is not None and ".." not in value
+
+
+def check_file_name(value: str, field: str = "name") -> str:
+    """``value`` if :func:`is_file_name`, else :class:`ConfigError` on ``field``."""
+    if not is_file_name(value):
+        raise ConfigError(field, value, FILE_NAME_RULE)
+    return value
+
+
+def output_path(out: str | Path, *parts: str, field: str = "--out") -> Path:
+    """``out / parts...``, after checking it stays inside the output directory ``out``.
+
+    Each part must be one path component (no ``/``, backslash, ``.`` or ``..``: a name in a user's file never makes
+    directories), and symbolic links are followed, so no link inside ``out`` can send a file elsewhere either.
+    Raises :class:`ConfigError` on ``field`` otherwise.
+    """
+    root = Path(out)
+    target = root.joinpath(*parts)
+    for part in parts:
+        if "/" in part or "\\" in part or part in ("", ".", ".."):
+            raise ConfigError(field, str(target), "would not be a plain file name inside the output directory")
+    base = root.resolve()
+    real = target.resolve()
+    if real == base or not real.is_relative_to(base):
+        raise ConfigError(field, str(target), f"would be written outside the output directory {str(root)!r}")
+    return target

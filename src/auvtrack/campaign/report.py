@@ -29,7 +29,7 @@ from auvtrack.campaign.runner import (
     primary_metric,
 )
 from auvtrack.errors import ConfigError
-from auvtrack.io import atomic_write, atomic_write_text
+from auvtrack.io import atomic_write, atomic_write_text, output_path
 
 PERCENTILES = (5, 25, 50, 75, 95)
 
@@ -295,6 +295,10 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
     directory = Path(directory)
     plan = plan_from_directory(directory)
     c = plan.campaign
+    # controller names become file names: check every output path stays inside the directory before writing any
+    for name in c.controllers:
+        output_path(directory, f"worst_{name}_run0.png", field=f"controllers ({name!r})")
+    summary_file, box_file = output_path(directory, "summary.json"), output_path(directory, "distributions.png")
     df = load_results(directory, plan)
     metrics = list(c.metrics) or [primary_metric(plan)]
     summary = summarize(df, c.controllers, metrics, seed=c.seed, n_boot=c.bootstrap)
@@ -306,7 +310,7 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
     written: list[Path] = []
     worst: list[dict[str, Any]] = []
     if figures:
-        written.append(_save(plot_distributions(df, c.controllers, metrics), directory / "distributions.png"))
+        written.append(_save(plot_distributions(df, c.controllers, metrics), box_file))
         m0 = metrics[0]
         for name in c.controllers:
             for _, row in worst_runs(df, name, m0, c.worst_cases).iterrows():
@@ -317,9 +321,9 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
                 worst.append({"controller": name, "run": run, "metric": m0, "recorded": float(row[m0]),
                               "resimulated": again, "diverged": bool(row["diverged"])})  # fmt: skip
                 fig = plot_run(results, title=f"{c.name}: worst run of {name} by {m0} (run {run})")
-                written.append(_save(fig, directory / f"worst_{name}_run{run}.png"))
+                written.append(_save(fig, output_path(directory, f"worst_{name}_run{run}.png")))
     summary["worst"] = worst
-    atomic_write_text(directory / "summary.json", json.dumps(summary, indent=1, default=str))
+    atomic_write_text(summary_file, json.dumps(summary, indent=1, default=str))
     for p in written:
         console.print(f"wrote {p}")
     return {"summary": summary, "figures": written, "worst": worst}

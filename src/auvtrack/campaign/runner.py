@@ -47,7 +47,7 @@ import numpy as np
 from auvtrack._version import __version__
 from auvtrack.campaign.spec import VEHICLE_GROUPS, Campaign, sample_run, spec_hash
 from auvtrack.errors import ConfigError
-from auvtrack.io import atomic_write, atomic_write_text
+from auvtrack.io import atomic_write, atomic_write_text, output_path
 from auvtrack.scenarios.schema import Initial, Scenario, Waves
 from auvtrack.sim.runner import RunSpec
 
@@ -455,7 +455,7 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
         "campaign": c.model_dump(mode="json"),
         "scenario": plan.scenario_data,
     }
-    atomic_write_text(manifest_path, json.dumps(manifest, indent=1, default=str))
+    atomic_write_text(output_path(out, MANIFEST), json.dumps(manifest, indent=1, default=str))
     (out / CHUNK_DIR).mkdir(parents=True, exist_ok=True)
     return set()
 
@@ -482,7 +482,8 @@ def write_chunk(out: str | Path, chunk: int, table: Any, plan: CampaignPlan) -> 
     arrow = pa.Table.from_pandas(table, preserve_index=False)
     meta = {CHUNK_META: json.dumps(_chunk_provenance(plan, chunk))}
     arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **meta})
-    return atomic_write(chunk_path(Path(out), chunk), lambda p: pq.write_table(arrow, p))
+    target = output_path(out, CHUNK_DIR, chunk_path(Path(out), chunk).name)  # stays inside out, links followed
+    return atomic_write(target, lambda p: pq.write_table(arrow, p))
 
 
 def assemble(out: str | Path, plan: CampaignPlan) -> Any:
@@ -508,7 +509,7 @@ def assemble(out: str | Path, plan: CampaignPlan) -> Any:
     meta = {"auvtrack.spec_hash": plan.spec_hash, "auvtrack.version": __version__,
             "auvtrack.campaign": json.dumps(c.model_dump(mode="json"))}  # fmt: skip
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-    atomic_write(out / RESULTS, lambda p: pq.write_table(table, p))
+    atomic_write(output_path(out, RESULTS), lambda p: pq.write_table(table, p))
     return df
 
 

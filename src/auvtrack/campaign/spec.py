@@ -56,7 +56,7 @@ from scipy.special import ndtr, ndtri
 
 from auvtrack.config import Config
 from auvtrack.errors import ConfigError
-from auvtrack.io import locate_data_file, read_toml_file
+from auvtrack.io import FILE_NAME_RULE, is_file_name, locate_data_file, read_toml_file
 from auvtrack.model.params import VehicleParams
 from auvtrack.scenarios.schema import Initial
 
@@ -297,6 +297,13 @@ class Campaign(Config):
     worst_cases: int = Field(1, ge=0, le=20, description="Worst runs per controller re-simulated by the report.")
     bootstrap: int = Field(2000, ge=100, le=1_000_000, description="Bootstrap resamples of the paired differences.")
     vary: Vary = Field(default_factory=Vary)
+
+    @field_validator("name")
+    @classmethod
+    def _file_name(cls, v: str) -> str:
+        if not is_file_name(v):  # the default output directory is campaigns/<name>
+            raise ValueError(FILE_NAME_RULE)
+        return v
 
     @field_validator("overrides", mode="before")
     @classmethod

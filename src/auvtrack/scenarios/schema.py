@@ -14,7 +14,7 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from auvtrack.config import Config
 from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
@@ -202,6 +202,15 @@ class Scenario(Config):
     guidance: Guidance = Guidance()
     disturbance: Disturbance = Disturbance()
     controllers: dict[str, ControllerFamily] = Field(default_factory=dict)
+
+    @field_validator("name")
+    @classmethod
+    def _file_name(cls, v: str) -> str:
+        from auvtrack.io import FILE_NAME_RULE, is_file_name
+
+        if not is_file_name(v):  # the name becomes output file names: it must not reach outside --out
+            raise ValueError(FILE_NAME_RULE)
+        return v
 
     @model_validator(mode="after")
     def _check(self) -> Scenario:
