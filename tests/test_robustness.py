@@ -124,14 +124,14 @@ def test_oversized_run_in_a_scenario_file(cli, tmp_path):
 def test_memory_limit_can_be_raised_and_lowered(cli, tmp_path, monkeypatch):
     from auvtrack.sim.limits import estimate_bytes
 
-    sc = load_scenario("paper/speed")
-    need = estimate_bytes(sc.simulation, len(sc.compare))
+    need = estimate_bytes(load_scenario("paper/speed").simulation, 1)
     assert need > 0
+    run = ("run", "paper/speed", "--controller", "PID", "--no-figure", "--out")
     monkeypatch.setenv("AUVTRACK_MAX_MEMORY_GB", str(need / 2**30 / 2))  # half of what it needs: refused
-    refused(cli("run", "paper/speed", "--out", tmp_path / "a", "--no-figure"), "GiB", "AUVTRACK_MAX_MEMORY_GB")
+    refused(cli(*run, tmp_path / "a"), "GiB", "AUVTRACK_MAX_MEMORY_GB")
     assert not (tmp_path / "a").exists()
     monkeypatch.setenv("AUVTRACK_MAX_MEMORY_GB", str(need / 2**30 * 2))  # twice: runs
-    code, _, err = cli("run", "paper/speed", "--out", tmp_path / "b", "--no-figure")
+    code, _, err = cli(*run, tmp_path / "b")
     assert code == 0, err
     monkeypatch.setenv("AUVTRACK_MAX_MEMORY_GB", "lots")
     refused(cli("run", "paper/speed", "--out", tmp_path / "c"), "AUVTRACK_MAX_MEMORY_GB", "lots")
@@ -361,3 +361,135 @@ def test_output_path_helper():
         with pytest.raises(ConfigError) as info:
             output_path("o", *parts, field="--thing")
         assert info.value.field == "--thing"
+
+
+# ------------------------------------------------------------------ 5. wrong types are not coerced
+@pytest.mark.parametrize(
+    ("line", "field", "said"),
+    [
+        ("duration = true", "simulation.duration", "not a boolean"),
+        ('duration = "5.0"', "simulation.duration", "not a string"),
+        ('sample_time = "0.01"', "simulation.sample_time", "not a string"),
+        ("substeps = 2.0", "simulation.substeps", "integer"),
+        ("substeps = false", "simulation.substeps", "not a boolean"),
+        ("description = 5", "description", "valid string"),
+    ],
+)
+def test_wrong_type_in_a_scenario_file(cli, tmp_path, line, field, said):
+    f = scenario_file(tmp_path, **{line.split("=")[0].strip(): line})
+    assert line in f.read_text()
+    refused(cli("run", f, "--out", tmp_path / "out"), field, said)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("line", "field", "said"),
+    [
+        ('seed = "20250926"', "seed", "not a string"),
+        ("runs = true", "runs", "not a boolean"),
+        ("chunk_size = 2.0", "chunk_size", "integer"),
+        ('X_udot = { dist = "uniform", lo = "0.8", hi = 1.2 }', "vary.vehicle.X_udot", "not a string"),
+        ('"simulation.duration" = true', "simulation.duration", "not a boolean"),
+    ],
+)
+def test_wrong_type_in_a_campaign_file(cli, tmp_path, line, field, said):
+    key = line.split("=")[0].strip()
+    text = "\n".join(line if ln.split("=")[0].strip() == key else ln for ln in CAMPAIGN.splitlines())
+    assert line in text
+    refused(cli("campaign", campaign_file(tmp_path, text), "--out", tmp_path / "camp"), field, said)
+    assert not (tmp_path / "camp").exists()
+
+
+def test_wrong_type_from_python_and_booleans():
+    from auvtrack.scenarios.schema import Simulation, Waves
+
+    for bad in (True, "5.0", None):
+        with pytest.raises(ConfigError) as info:
+            Simulation(duration=bad)
+        assert info.value.field == "duration"
+    for bad in (1, "yes", 0.0):
+        with pytest.raises(ConfigError, match="true or false") as info:
+            Waves(enabled=bad)
+    assert Simulation(duration=5).duration == 5.0  # an int is fine for a float
+
+
+def test_set_text_is_converted_by_the_field_type():
+    sc = load_scenario("paper/speed", ["simulation.duration=5", "name=abc", "paper_section=5.1", "description=true"])
+    assert sc.simulation.duration == 5.0 and sc.name == "abc"
+    assert sc.paper_section == "5.1" and sc.description == "true"  # text fields keep the text as typed
+    sc = load_scenario("paper/speed", ["disturbance.waves.enabled=true", 'name="quoted"', "compare=['PID']"])
+    assert sc.disturbance.waves.enabled is True and sc.name == "quoted" and sc.compare == ["PID"]
+    for bad, field in (("simulation.duration=true", "simulation.duration"), ("simulation.duration='5'", "duration"),
+                       ("disturbance.waves.enabled=1", "disturbance.waves.enabled")):  # fmt: skip
+        with pytest.raises(ConfigError) as info:
+            load_scenario("paper/speed", [bad])
+        assert field in info.value.field
+
+
+def test_every_shipped_scenario_and_campaign_still_loads(cli):
+    from auvtrack.campaign import build_plan, load_campaign, shipped_campaigns
+    from auvtrack.scenarios.loader import shipped_scenarios
+
+    code, stdout, err = cli("list")
+    assert code == 0 and err == ""
+    assert len(stdout.strip().splitlines()) == len(shipped_scenarios()) >= 6
+    for name in shipped_campaigns():
+        assert build_plan(load_campaign(name), check_stability=False).campaign.runs >= 1
+
+
+# ------------------------------------------------------------------ 6./7. controller libraries, --set keys
+def _library(tmp_path: Path, text: str, name: str = "lib.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _using(tmp_path: Path, lib: Path) -> Path:
+    return scenario_file(tmp_path, controllers_from=f"controllers_from = {json.dumps(str(lib))}")
+
+
+@pytest.mark.parametrize("table", ["[controller.PID.speed]", "[controlers.FLC]", "[PID.speed]", "[tuned]"])
+def test_misspelt_table_in_a_library_is_refused(cli, tmp_path, table):
+    good = (PAPER / "controllers.toml").read_text()
+    lib = _library(tmp_path, good + f'\n{table}\ntype = "PID"\n')
+    head = table.strip("[]").split(".")[0]
+    err = refused(cli("run", _using(tmp_path, lib), "--out", tmp_path / "out"), "lib.toml", repr(head))
+    assert "unknown top-level key" in err and not (tmp_path / "out").exists()
+    lib.write_text(good)  # the same library without the misspelt table runs
+    assert load_scenario(_using(tmp_path, lib)).controllers.keys() == load_scenario("paper/speed").controllers.keys()
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_library_cycle_is_named(cli, tmp_path, n):
+    libs = [tmp_path / f"lib{i}.toml" for i in range(n)]
+    for i, lib in enumerate(libs):
+        lib.write_text(f"controllers_from = {json.dumps(str(libs[(i + 1) % n]))}\n")
+    err = refused(cli("run", _using(tmp_path, libs[0]), "--out", tmp_path / "out"), "cycle", "lib0.toml")
+    assert "known: (empty)" not in err and err.count("lib0.toml") >= 2  # the cycle is spelled out
+
+
+def test_chained_library_without_cycle_merges_and_names_a_missing_file(cli, tmp_path):
+    paper = PAPER / "controllers.toml"
+    top = _library(tmp_path, f'controllers_from = {json.dumps(str(paper))}\n[controllers.Mine.speed]\ntype = "PID"\n'
+                   "kp = 50.0\nki = 5.0\nkd = 0.0\n")  # fmt: skip
+    sc = load_scenario(_using(tmp_path, top))
+    assert "Mine" in sc.controllers and "PID" in sc.controllers
+    top.write_text('controllers_from = "nowhere/lib"\n')
+    refused(cli("run", _using(tmp_path, top), "--out", tmp_path / "out"), "controllers_from", "nowhere/lib")
+    top.write_text("controllers_from = 5\n")
+    refused(cli("run", _using(tmp_path, top), "--out", tmp_path / "out"), "controllers_from", "must be a string")
+
+
+@pytest.mark.parametrize("arg", ["=5", " =5", ".duration=5", "simulation.=5", "a..b=1", "simulation duration=5"])
+def test_set_key_must_be_a_dotted_path(cli, tmp_path, arg):
+    err = refused(cli("run", "paper/speed", "--set", arg, "--out", tmp_path / "out"), "--set", repr(arg))
+    assert "dotted path" in err and "unknown key" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_set_without_equals_and_unknown_key_still_named(cli, tmp_path):
+    refused(
+        cli("run", "paper/speed", "--set", "simulation.duration", "--out", tmp_path / "o"), "--set", "key.path=value"
+    )
+    refused(cli("run", "paper/speed", "--set", "simulation.durtion=5", "--out", tmp_path / "o"),
+            "simulation.durtion", "unknown key")  # fmt: skip

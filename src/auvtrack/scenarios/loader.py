@@ -11,7 +11,7 @@ Overrides are dotted assignments applied to the raw data before validation, e.g.
 from __future__ import annotations
 
 import copy
-import tomllib
+import re
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from auvtrack.config import CliText, plain
 from auvtrack.errors import ConfigError
 from auvtrack.io import locate_data_file, read_toml_file
 from auvtrack.scenarios.schema import Scenario
@@ -45,10 +46,13 @@ def shipped_scenarios() -> list[str]:
     )
 
 
-def read_toml(source: str | Path) -> tuple[dict[str, Any], str]:
-    """Raw data and path of a scenario file (a path, or a shipped name such as ``paper/speed``)."""
-    path = locate_data_file(source, "scenario", _package_file, shipped_scenarios)
-    return read_toml_file(path, "scenario"), str(path)
+def read_toml(source: str | Path, field: str = "scenario") -> tuple[dict[str, Any], str]:
+    """Raw data and path of a scenario (or library) file: a path, or a shipped name such as ``paper/speed``.
+
+    ``field`` names the file in errors (``scenario``, ``controllers_from``).
+    """
+    path = locate_data_file(source, field, _package_file, shipped_scenarios)
+    return read_toml_file(path, field), str(path)
 
 
 def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
@@ -62,24 +66,53 @@ def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """``"a.b=1.5"`` -> ("a.b", 1.5); the value is read as TOML (numbers, booleans, strings, arrays)."""
+    """``"a.b=1.5"`` -> ("a.b", 1.5); the value is read as TOML (numbers, booleans, strings, arrays).
+
+    The key must be a dotted path of non-empty names (:class:`ConfigError` on ``--set`` otherwise).
+    """
+    key, value = _cli_override(text)
+    return key, value.parsed
+
+
+def _cli_override(text: str) -> tuple[str, CliText]:
+    """Like :func:`parse_override`, the value kept as :class:`auvtrack.config.CliText`.
+
+    :func:`apply_overrides` uses this, so that the value is converted by the type of the field it lands in (read
+    as TOML for numbers, booleans and arrays, kept as typed for a string field: ``name=123`` is the text "123").
+    """
     if "=" not in text:
         raise ConfigError("--set", text, "must look like key.path=value")
     key, raw = (s.strip() for s in text.split("=", 1))
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return key, value
+    _check_key(key, text)
+    return key, CliText(raw)
+
+
+_KEY_PART = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_+-]*")
+
+
+def _check_key(key: str, shown: str) -> None:
+    """A dotted override key of non-empty names (letters, digits, ``_ + -``), else ConfigError on ``--set``."""
+    bad = [p for p in key.split(".") if not _KEY_PART.fullmatch(p)]
+    if not key or bad:
+        raise ConfigError(
+            "--set", shown,
+            "the key must be a dotted path of non-empty names such as simulation.duration "
+            f"({'empty key' if not key else f'bad part {bad[0]!r}'})",
+        )  # fmt: skip
 
 
 def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterable[str] | None) -> dict[str, Any]:
     """A copy of ``data`` with dotted-path overrides applied."""
     if not overrides:
         return data
-    items = overrides.items() if isinstance(overrides, Mapping) else (parse_override(o) for o in overrides)
+    if isinstance(overrides, str):  # one string is not a list of overrides (it would be read letter by letter)
+        overrides = [overrides]
+    items = overrides.items() if isinstance(overrides, Mapping) else (_cli_override(o) for o in overrides)
     out = copy.deepcopy(data)
     for key, value in items:
+        if not isinstance(key, str):
+            raise ConfigError("overrides", key, "an override key must be a dotted string such as simulation.duration")
+        _check_key(key, key)
         node = out
         parts = key.split(".")
         for part in parts[:-1]:
@@ -91,15 +124,43 @@ def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterabl
     return out
 
 
+LIBRARY_KEYS = ("controllers", "controllers_from", "description")
+
+
+def _library_controllers(source: Any, chain: tuple[Path, ...]) -> dict[str, Any]:
+    """The ``[controllers]`` of a library file, with the libraries it names itself merged under it."""
+    if not isinstance(source, str):
+        raise ConfigError("controllers_from", source, "must be a string (a library file or shipped name)")
+    lib_data, path = read_toml(source, field="controllers_from")
+    real = Path(path).resolve()
+    if real in chain:
+        cycle = " -> ".join(p.name for p in (*chain, real))
+        raise ConfigError(str(path), None, f"controller libraries form a cycle through controllers_from ({cycle})")
+    unknown = [k for k in lib_data if k not in LIBRARY_KEYS]
+    if unknown:
+        raise ConfigError(
+            str(path), unknown[0],
+            f"unknown top-level key in a controller library (allowed: {', '.join(LIBRARY_KEYS)}; "
+            "controllers go in [controllers.NAME] tables)",
+        )  # fmt: skip
+    controllers = lib_data.get("controllers", {})
+    if not isinstance(controllers, dict):
+        raise ConfigError(str(path), controllers, "[controllers] must be a table of controller families")
+    parent = lib_data.get("controllers_from")
+    return _merge(_library_controllers(parent, (*chain, real)), controllers) if parent is not None else controllers
+
+
 def merge_controller_library(data: Mapping[str, Any]) -> dict[str, Any]:
-    """Raw scenario data with its ``controllers_from`` library merged under its own ``[controllers]``."""
+    """Raw scenario data with its ``controllers_from`` library merged under its own ``[controllers]``.
+
+    A library file holds only ``[controllers.NAME]`` tables, an optional ``description`` and an optional
+    ``controllers_from`` naming a library it builds on (merged under it, the nearer file winning); any other key,
+    or libraries that name each other in a cycle, is a :class:`ConfigError` naming the library file.
+    """
     data = dict(data)
-    lib = data.pop("controllers_from", None)
+    lib = plain(data.pop("controllers_from", None))
     if lib is not None:
-        if not isinstance(lib, str):
-            raise ConfigError("controllers_from", lib, "must be a string")
-        lib_data, _ = read_toml(lib)
-        data["controllers"] = _merge(lib_data.get("controllers", {}), data.get("controllers", {}))
+        data["controllers"] = _merge(_library_controllers(lib, ()), data.get("controllers", {}))
     return data
 
 
