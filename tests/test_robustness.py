@@ -8,6 +8,7 @@ message on stderr names the culprit, that no traceback is printed, and that noth
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import sys
@@ -493,3 +494,83 @@ def test_set_without_equals_and_unknown_key_still_named(cli, tmp_path):
     )
     refused(cli("run", "paper/speed", "--set", "simulation.durtion=5", "--out", tmp_path / "o"),
             "simulation.durtion", "unknown key")  # fmt: skip
+
+
+# ------------------------------------------------------------------ 8. every output location checked before writing
+def test_reproduce_json_under_a_file_is_refused_before_running(cli, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("keep me")
+    out = tmp_path / "out"
+    err = refused(
+        cli("reproduce", "--only", "speed", "--out", out, "--json", blocker / "s.json"), "--json", "is a file"
+    )
+    assert "File exists" not in err
+    assert not out.exists() and blocker.read_text() == "keep me"
+
+
+@pytest.mark.parametrize("where", ["json is a directory", "out under a file", "out is a file"])
+def test_reproduce_output_locations(cli, tmp_path, where):
+    blocker = tmp_path / "file"
+    blocker.write_text("keep me")
+    args = {
+        "json is a directory": ["--out", tmp_path / "out", "--json", tmp_path],
+        "out under a file": ["--out", blocker / "out"],
+        "out is a file": ["--out", blocker],
+    }[where]
+    refused(cli("reproduce", "--only", "speed", "--no-figures", *args), "--json" if "json" in where else "--out")
+    assert _files(tmp_path) == ["file"] and blocker.read_text() == "keep me"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
+def test_unwritable_out_is_an_os_error(cli, tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        refused(cli("run", "paper/speed", "--out", locked / "out"), "Permission denied", str(locked), code=1)
+    finally:
+        locked.chmod(0o700)
+
+
+def test_run_out_under_a_file_is_refused_up_front(cli, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("keep me")
+    refused(cli("run", "paper/speed", "--out", blocker / "sub" / "out"), "--out", "is a file")
+    assert _files(tmp_path) == ["file"]
+
+
+@pytest.mark.parametrize("scheduler", ["nonsense://host:1", "tcp://"])
+def test_unreachable_scheduler_leaves_no_campaign_directory(cli, tmp_path, scheduler):
+    out = tmp_path / "camp"
+    refused(cli("campaign", campaign_file(tmp_path), "--out", out, "--scheduler", scheduler), "--scheduler", scheduler)
+    assert not out.exists() and _files(cli.cwd) == []
+
+
+def test_campaign_out_under_a_file(cli, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    refused(cli("campaign", campaign_file(tmp_path), "--out", blocker / "camp"), "--out", "is a file")
+    assert _files(tmp_path) == ["c.toml", "file"]
+
+
+# ------------------------------------------------------------------ 9. deeply nested input
+@pytest.mark.parametrize(("depth", "open_", "close"), [(5000, "[", "]"), (100_000, "[", "]"), (3000, "{a=", "}")])
+def test_deeply_nested_scenario_file(cli, tmp_path, depth, open_, close):
+    f = tmp_path / "deep.toml"
+    f.write_text(
+        f'name = "deep"\n[simulation]\nduration = {open_ * depth}{"1" if "{" in open_ else ""}{close * depth}\n'
+    )
+    refused(cli("run", f, "--out", tmp_path / "out"), "scenario", "deep.toml", "nested too deeply")
+    assert not (tmp_path / "out").exists()
+
+
+def test_deeply_nested_campaign_file_manifest_and_set(cli, tmp_path):
+    deep = "[" * 5000 + "]" * 5000
+    refused(cli("campaign", campaign_file(tmp_path, CAMPAIGN + f"\nx = {deep}\n")), "campaign", "nested too deeply")
+    out = tmp_path / "camp"
+    out.mkdir()
+    (out / "campaign.json").write_text("[" * 100_000 + "]" * 100_000)
+    refused(cli("campaign", "report", out), "campaign.json", "nested too deeply")
+    refused(cli("run", "paper/speed", "--set", f"simulation.duration={deep}", "--out", tmp_path / "o"),
+            "simulation.duration")  # fmt: skip
+    assert not (tmp_path / "o").exists()

@@ -55,8 +55,21 @@ def _console():
 
 
 def _check_out(out: Path) -> None:
+    """``--out`` is a directory or can be created (nothing in its way, writable); checked before any work."""
+    from auvtrack.io import check_output_dir
+
     if out.exists() and not out.is_dir():
         _fail(f"--out: not a directory (got '{out}')")
+    check_output_dir(out, "--out")
+
+
+def _check_reproduce_outputs(out: Path, json_file: Path | None) -> None:
+    """Validate every output location of ``reproduce`` before anything is simulated or written."""
+    from auvtrack.io import check_output_file
+
+    _check_out(out)
+    if json_file is not None:
+        check_output_file(json_file, "--json")
 
 
 def _save_figure(fig, path: Path) -> Path:
@@ -116,6 +129,7 @@ def reproduce(
     fmt: Annotated[str, typer.Option("--format", help="Time-series format: parquet or csv.")] = "parquet",
 ) -> None:
     """Run the paper's six experiments with all their controllers and compare with the paper."""
+    _check_reproduce_outputs(out, json_file)
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)

@@ -56,6 +56,8 @@ def read_toml_file(path: str | Path, field: str) -> dict[str, Any]:
         raise ConfigError(field, str(path), f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise ConfigError(field, str(path), "not a text file") from None
+    except RecursionError:  # tomllib recurses once per nesting level: thousands of levels exhaust the stack
+        raise ConfigError(field, str(path), "not readable: arrays or tables are nested too deeply") from None
 
 
 def locate_data_file(
@@ -114,3 +116,43 @@ def output_path(out: str | Path, *parts: str, field: str = "--out") -> Path:
     if real == base or not real.is_relative_to(base):
         raise ConfigError(field, str(target), f"would be written outside the output directory {str(root)!r}")
     return target
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path.absolute()
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_output_dir(path: str | Path, field: str = "--out") -> Path:
+    """Check, before anything is written, that directory ``path`` exists or can be created.
+
+    A file in its place or in place of one of its parents is a :class:`ConfigError` on ``field``; a parent that
+    cannot be written is a :class:`PermissionError` (an operating-system error: exit code 1 from the CLI).
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(field, str(path), "not a directory")
+    base = _nearest_existing(path)
+    if not base.is_dir():
+        raise ConfigError(field, str(path), f"cannot be created: {str(base)!r} is a file, not a directory")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise PermissionError(13, "Permission denied (cannot write)", str(base))
+    return path
+
+
+def check_output_file(path: str | Path, field: str) -> Path:
+    """Check, before anything is written, that file ``path`` can be written (its directory exists or can be made)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(field, str(path), "is a directory, not a file")
+    if path.name in ("", ".", ".."):
+        raise ConfigError(field, str(path), "is not a file name")
+    base = _nearest_existing(path.parent)
+    if not base.is_dir():
+        raise ConfigError(field, str(path), f"cannot be created: {str(base)!r} is a file, not a directory")
+    check_output_dir(path.parent, field)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise PermissionError(13, "Permission denied (cannot write)", str(path))
+    return path

@@ -31,6 +31,7 @@ the campaign.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import json
@@ -47,7 +48,7 @@ import numpy as np
 from auvtrack._version import __version__
 from auvtrack.campaign.spec import VEHICLE_GROUPS, Campaign, sample_run, spec_hash
 from auvtrack.errors import ConfigError
-from auvtrack.io import atomic_write, atomic_write_text, output_path
+from auvtrack.io import atomic_write, atomic_write_text, check_output_dir, output_path
 from auvtrack.scenarios.schema import Initial, Scenario, Waves
 from auvtrack.sim.runner import RunSpec
 
@@ -329,6 +330,8 @@ def read_manifest(out: str | Path) -> dict[str, Any]:
         raise ConfigError("directory", str(out), f"is not a campaign directory (no {MANIFEST})")
     try:
         data = json.loads(path.read_text())
+    except RecursionError:
+        raise ConfigError(str(path), None, f"damaged campaign manifest (nested too deeply); {_MANIFEST_FIX}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(path), None, f"damaged campaign manifest (not JSON: {exc}); {_MANIFEST_FIX}") from None
     if not isinstance(data, dict):
@@ -424,9 +427,21 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
     Refuses (:class:`ConfigError`) a directory that holds another campaign (a different spec hash), was made
     with another chunk size, or is not empty and not a campaign directory.
     """
+    done = check_directory(out, plan)
+    if done is None:
+        create_directory(out, plan)
+    return done or set()
+
+
+def check_directory(out: str | Path, plan: CampaignPlan) -> set[int] | None:
+    """Check the campaign directory without writing anything: the verified finished chunks, or None if it is new.
+
+    Raises :class:`ConfigError` as :func:`prepare_directory` does, and for a path that cannot be a directory.
+    """
     out = Path(out)
     manifest_path = out / MANIFEST
     c = plan.campaign
+    check_output_dir(out, "--out")
     if manifest_path.is_file():
         old = read_manifest(out)
         if old.get("spec_hash") != plan.spec_hash:
@@ -444,6 +459,12 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
         return verify_chunks(out, plan)  # before computing anything: a damaged or foreign chunk is named now
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ConfigError("out", str(out), "exists and is not a campaign directory (choose a new or empty one)")
+    return None
+
+
+def create_directory(out: str | Path, plan: CampaignPlan) -> None:
+    """Write the manifest and the chunk folder of a new campaign directory (checked by :func:`check_directory`)."""
+    out, c = Path(out), plan.campaign
     manifest = {
         "spec_hash": plan.spec_hash,
         "name": c.name,
@@ -457,7 +478,6 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
     }
     atomic_write_text(output_path(out, MANIFEST), json.dumps(manifest, indent=1, default=str))
     (out / CHUNK_DIR).mkdir(parents=True, exist_ok=True)
-    return set()
 
 
 def plan_from_directory(out: str | Path) -> CampaignPlan:
@@ -634,8 +654,44 @@ def run_campaign(
         raise ConfigError("--scheduler", scheduler, "give either --scheduler or --dask-local, not both")
     plan = build_plan(campaign)
     out = Path(out)
-    done = prepare_directory(out, plan)
+    existing = check_directory(out, plan)  # nothing is written before every check (and the cluster) passed
+    done = existing or set()
     pending = [k for k in range(campaign.n_chunks) if k not in done]
+    with _cluster(client, scheduler, dask_local, bool(pending)) as dask_client:
+        if existing is None:
+            create_directory(out, plan)
+        return _run_pending(plan, out, done, pending, dask_client, progress, on_chunk, console)
+
+
+@contextlib.contextmanager
+def _cluster(client: Any, scheduler: str | None, dask_local: int | None, needed: bool):
+    """The Dask client to run on (None: run here), connected before the campaign directory is touched."""
+    if client is not None or not needed or (scheduler is None and dask_local is None):
+        yield client
+        return
+    from dask.distributed import Client
+
+    cluster = None
+    try:
+        if scheduler is not None:
+            try:
+                own = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError("--scheduler", scheduler, f"cannot connect: {exc}") from None
+        else:
+            cluster = local_cluster(int(dask_local))
+            own = Client(cluster)
+        try:
+            yield own
+        finally:
+            own.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _run_pending(plan, out, done, pending, dask_client, progress, on_chunk, console) -> CampaignOutcome:
+    campaign = plan.campaign
     computed: list[int] = []
     n_ctrl = len(campaign.controllers)
     with _progress(progress, console) as bar:
@@ -652,28 +708,8 @@ def run_campaign(
                 on_chunk(k, len(done) + len(computed), campaign.n_chunks)
 
         if pending:
-            if client is not None:
-                _run_dask(plan, pending, on_done, client)
-            elif scheduler is not None or dask_local is not None:
-                from dask.distributed import Client
-
-                cluster = None
-                try:
-                    if scheduler is not None:
-                        try:
-                            own = Client(scheduler, timeout="20s")
-                        except (OSError, TimeoutError, ValueError) as exc:
-                            raise ConfigError("--scheduler", scheduler, f"cannot connect: {exc}") from None
-                    else:
-                        cluster = local_cluster(int(dask_local))
-                        own = Client(cluster)
-                    try:
-                        _run_dask(plan, pending, on_done, own)
-                    finally:
-                        own.close()
-                finally:
-                    if cluster is not None:
-                        cluster.close()
+            if dask_client is not None:
+                _run_dask(plan, pending, on_done, dask_client)
             else:
                 _run_local(plan, pending, on_done)
     results = assemble(out, plan)
