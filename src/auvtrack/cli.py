@@ -316,6 +316,77 @@ def list_scenarios() -> None:
         typer.echo(f"{name:24s} {load_scenario(name).description}")
 
 
+@app.command()
+def sensitivity(
+    only: Annotated[list[str] | None, typer.Option("--only", help="Only these experiments (repeatable).")] = None,
+    draws: Annotated[int, typer.Option("--draws", help="Seeded draws per comparison (>= 2).")] = 12,
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("out/sensitivity"),
+    json_file: Annotated[Path | None, typer.Option("--json", help="Also write the JSON report here.")] = None,
+    gate: Annotated[bool, typer.Option("--gate/--no-gate", help="Re-run the stability gate on variants.")] = True,
+) -> None:
+    """How robust is each verdict to the choices the paper leaves open (see auvtrack.sensitivity)?"""
+    from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
+
+    names = list(only) if only else list(PAPER_EXPERIMENTS)
+    unknown = [n for n in names if n not in PAPER_EXPERIMENTS]
+    if unknown:
+        _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
+    if draws < 2:
+        _fail(f"--draws: must be >= 2 (got {draws})")
+    _check_out(out)
+    if json_file is not None and json_file.is_dir():
+        _fail(f"--json: is a directory (got '{json_file}')")
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from auvtrack import sensitivity as sens
+    from auvtrack.io import atomic_write_text
+
+    console = _console()
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=console, transient=False,
+    ) as progress:  # fmt: skip
+        task = progress.add_task("compiling / simulating", total=None)
+
+        def step(done: int, total: int, label: str) -> None:
+            progress.update(task, completed=done, total=total, description=label)
+
+        report = sens.sensitivity(names, n_draws=draws, gate=gate, progress=step)
+        progress.update(task, description="writing results")
+        text = json.dumps(report.to_dict(), indent=2)
+        atomic_write_text(out / "sensitivity.json", text)
+        if json_file is not None:
+            atomic_write_text(json_file, text)
+        _save_figure(sens.plot_sensitivity(report), out / "sensitivity.png")
+        progress.update(task, description="done")
+    short = {"survives": "ok", "flips": "[red]FLIP[/]", "weakens": "[yellow]weak[/]", "appears": "[cyan]new[/]"}
+    short.update({"diverged": "[bold]DIV[/]", "unstable": "[magenta]UNST[/]", "invalid": "ERR", "n/a": "-"})
+    cols = report.columns()
+    table = Table(title=f"verdict under each open choice ({draws} draws; ok = same verdict as the baseline)")
+    for col in ("experiment", "pair", "baseline verdict", *cols):
+        table.add_column(col, justify="left" if col in ("experiment", "pair", "baseline verdict") else "center")
+    refused = {e.experiment: set(e.refused) for e in report.experiments}
+    previous = None
+    for row in report.table():
+        if previous is not None and row["experiment"] != previous:
+            table.add_section()
+        starred = refused[row["experiment"]] & set(row["pair"].split(" vs "))
+        table.add_row(
+            row["experiment"] if row["experiment"] != previous else "", row["pair"],
+            row["baseline"] + (" *" if starred else ""), *(short.get(row[c], row[c]) for c in cols),
+        )  # fmt: skip
+        previous = row["experiment"]
+    console.print(table)
+    counts = ", ".join(f"{k} {v}" for k, v in report.summary_counts().items())
+    console.print(f"outcomes: {counts}")
+    console.print("ok survives, FLIP flips, weak weakens, new appears, DIV diverged, UNST unstable (gate), ERR invalid")
+    if any(refused.values()):
+        gated = "; ".join(f"{k}: {', '.join(sorted(v))}" for k, v in refused.items() if v)
+        console.print(f"* a controller of the pair already fails the stability gate in the baseline ({gated})")
+    console.print(f"{report.elapsed:.1f} s; results in {out}/ (sensitivity.json, sensitivity.png)")
+
+
 def main() -> None:
     """Console-script entry point: run the app, turning a user's mistake into exit code 2."""
     try:
