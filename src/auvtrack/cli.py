@@ -377,6 +377,10 @@ def sensitivity(
             row["baseline"] + (" *" if starred else ""), *(short.get(row[c], row[c]) for c in cols),
         )  # fmt: skip
         previous = row["experiment"]
+    from rich.measure import Measurement
+
+    # wide enough for every column (a narrower terminal wraps lines rather than truncating the cells)
+    console.width = max(console.width, Measurement.get(console, console.options.update_width(1000), table).maximum)
     console.print(table)
     counts = ", ".join(f"{k} {v}" for k, v in report.summary_counts().items())
     console.print(f"outcomes: {counts}")
