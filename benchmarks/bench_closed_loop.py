@@ -33,10 +33,14 @@ def _scenario(duration: float):
 
 def pure_python_states(spec, sim) -> np.ndarray:
     """The pure-Python trajectory of a speed-PID RunSpec (states at the sample instants)."""
+    from auvtrack.sim.runner import start_state
+
     sp = spec.autopilot.speed
+    a = spec.actuators
+    trim = start_state(spec)[0].get("speed", 0.0)
     out = simulate_speed_pid(
         coefficients(spec.plant), spec.x0, spec.reference[: sim.n_steps, 0], sim.sample_time, sim.substeps,
-        sp.kp, sp.ki, sp.kd, sp.derivative_filter, spec.actuators.tau_u_max,
+        sp.kp, sp.ki, sp.kd, sp.derivative_filter, a.tau_u_max, a.tau_u_lag, a.tau_u_rate, trim,
     )  # fmt: skip
     return np.array(out)
 

@@ -57,9 +57,9 @@ def rk4(s, h, tau_u, tau_q, tau_r, c):
 class PID:
     """Parallel PID with a first-order filtered error rate and conditional-integration anti-windup."""
 
-    def __init__(self, kp, ki, kd, tf, limit):
+    def __init__(self, kp, ki, kd, tf, limit, i0=0.0):
         self.kp, self.ki, self.kd, self.tf, self.limit = kp, ki, kd, tf, limit
-        self.i = 0.0
+        self.i = i0  # the trim thrust of a trimmed start
         self.e_prev = None
         self.ec = 0.0
         self.v = 0.0
@@ -94,18 +94,25 @@ def coefficients(vehicle):
     }  # fmt: skip
 
 
-def simulate_speed_pid(c, x0, u_ref, ts, n_sub, kp, ki, kd, tf, tau_u_max):
-    """Closed loop of the speed PID; returns the list of states at the sample instants (before each step)."""
+def simulate_speed_pid(c, x0, u_ref, ts, n_sub, kp, ki, kd, tf, tau_u_max, lag=0.0, rate=math.inf, trim=0.0):
+    """Closed loop of the speed PID; returns the list of states at the sample instants (before each step).
+
+    ``lag`` [s] and ``rate`` [N/s]: the thruster's first-order lag and rate limit; ``trim`` [N]: the thrust of a
+    trimmed start (integrator and thruster start there).
+    """
     s = [float(x) for x in x0]
-    pid = PID(kp, ki, kd, tf, tau_u_max)
-    act_u = 0.0
+    pid = PID(kp, ki, kd, tf, tau_u_max, i0=trim)
+    act_u = trim
     h = ts / n_sub
     out = []
     for ref in u_ref:
         out.append(s)
         cmd = pid.command(ref - s[5], ts)
         tu = min(max(cmd, -tau_u_max), tau_u_max)
-        act_u = act_u + (tu - act_u)  # the thruster moves to the saturated command (kept in the kernel's form)
+        step = tu - act_u
+        if lag > 0.0:
+            step *= 1.0 - math.exp(-ts / lag)
+        act_u = act_u + min(max(step, -rate * ts), rate * ts)  # lag, then rate limit (the kernel's order)
         pid.update(tu, ts)
         for _ in range(n_sub):
             s = rk4(s, h, act_u, 0.0, 0.0, c)

@@ -11,11 +11,11 @@ from auvtrack.sim.runner import pack_runs, run_packed
 
 
 def test_pure_python_matches_kernel_speed_pid():
-    sc = load_scenario("paper/speed")  # 200 s, four set-point steps (1, 2, 1.5, 0.5 m/s)
+    sc = load_scenario("paper/speed")  # 200 s: trimmed at 1 m/s, then steps to 2, 1.5, 0.5 m/s; thruster lag + rate
     spec = scenario_runs(sc, ["PID"])[0]
     _, rec_s, _, _, _ = run_packed(pack_runs([spec]), sc.simulation, record=True)
     py = pure_python_states(spec, sc.simulation)
-    assert py.shape == rec_s[0].shape == (4000, 10)
+    assert py.shape == rec_s[0].shape == (20000, 10)
     np.testing.assert_allclose(py, rec_s[0], atol=1e-9, rtol=0)
     assert np.ptp(py[:, 5]) > 1.0  # a real transient was compared, not a state at rest
 

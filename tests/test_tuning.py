@@ -1,10 +1,9 @@
-"""The deterministic tuning procedure of the FLC and FAPID scalings (auvtrack.tuning)."""
+"""The fair tuning protocol (auvtrack.tuning): gate, cost, budget, determinism, shipped values."""
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import replace
 from importlib import resources
 
 import numpy as np
@@ -14,96 +13,98 @@ import auvtrack
 from auvtrack import tuning
 from auvtrack.control.spec import LoopSpec
 from auvtrack.scenarios.loader import load_scenario
-from auvtrack.sim.kernel import SIGNAL_NAMES
 
 
-def test_tune_loop_is_deterministic():
-    a = tuning.tune_loop("FAPID", "speed", n_sobol=8, n_refine=4)
-    b = tuning.tune_loop("FAPID", "speed", n_sobol=8, n_refine=4)
-    assert a.spec == b.spec and a.cost == b.cost and a.baseline_cost == b.baseline_cost
-    assert a.evaluations == 12 and a.spec.type == "FAPID"
-    assert (a.spec.kp, a.spec.ki, a.spec.kd) == (100.0, 20.0, 0.0)  # K0 is the PID baseline
-    assert math.isfinite(a.cost)
-    # a different seed explores other points
-    c = tuning.tune_loop("FAPID", "speed", n_sobol=8, n_refine=4, seed=tuning.SEED + 7)
-    assert c.spec != a.spec
+@pytest.fixture(scope="module")
+def speed_case():
+    return tuning.tuning_case("speed")
 
 
-def test_uncertified_fapid_box_is_rejected_before_simulation():
-    sc = load_scenario(tuning.TUNING_CASES["heading"])
-    shipped = sc.controllers["FAPID"].heading
-    assert tuning.certified("heading", shipped, sc)
-    # the same scheduler, but Ki may reach 500: that vertex is unstable (see test_cli: --set ...ki=500)
-    unstable = shipped.model_copy(update={"dki": 480.0})
-    assert unstable.reachable_box().ki[1] == pytest.approx(500.0)
-    assert not tuning.certified("heading", unstable, sc)
-    values = tuning.evaluate("FAPID", "heading", [shipped, unstable], sc)
-    assert math.isfinite(values[0]) and values[1] == math.inf
-    # a PID-type point box is certified by the same test: the paper's gains pass, ki = 500 fails
-    assert not tuning.certified("heading", LoopSpec(type="FAPID", kp=100.0, ki=500.0, kd=100.0), sc)
-    assert tuning.certified("heading", LoopSpec(type="FAPID", kp=100.0, ki=20.0, kd=100.0), sc)
-    # FLC candidates have no certificate to pass
-    assert tuning.certified("heading", LoopSpec(type="FLC", ku=100.0), sc)
+@pytest.fixture(scope="module")
+def heading_case():
+    return tuning.tuning_case("heading")
 
 
-def _with_tau_u(result, tau_u):
-    signals = result.signals.copy()
-    signals[:, SIGNAL_NAMES.index("tau_u")] = tau_u
-    return replace(result, signals=signals)
+def _shipped():
+    text = resources.files("auvtrack.scenarios").joinpath("paper", "controllers.toml").read_text()
+    return text, tomllib.loads(text)["controllers"]
 
 
-def test_objective_grows_with_actuator_chatter():
-    sc = load_scenario("paper/speed")
-    r = auvtrack.simulate(sc, "PID")
-    e = r["u_ref"] - r["u"]
-    rmse = math.sqrt(float(np.mean(e**2)))
-    tau = r["tau_u"]
-    chatter = np.where(np.arange(len(tau)) % 2 == 0, 1.0, -1.0)
-    costs = []
-    for amp in (0.0, 10.0, 50.0):
-        u = tau + amp * chatter
-        cost = tuning.objective(_with_tau_u(r, u), sc, "speed")
-        slew = np.sum(np.abs(np.diff(u))) / (r.time[-1] - r.time[0]) / sc.actuators.tau_u_max
-        assert cost == pytest.approx(rmse * (1.0 + slew), rel=1e-12)
-        costs.append(cost)
-    assert costs[0] < costs[1] < costs[2]
-    # a full-scale swing per second doubles the cost (module doc)
-    ramp = np.linspace(0.0, sc.actuators.tau_u_max * (r.time[-1] - r.time[0]), len(tau))
-    assert tuning.objective(_with_tau_u(r, ramp), sc, "speed") == pytest.approx(2.0 * rmse, rel=1e-12)
+def test_tune_loop_is_deterministic_and_counts_only_admissible_candidates(speed_case):
+    a = tuning.tune_loop("PID", "speed", n_admissible=8, case=speed_case)
+    b = tuning.tune_loop("PID", "speed", n_admissible=8, case=speed_case)
+    assert a.spec == b.spec and a.cost == b.cost and a.evaluations == 8
+    c = tuning.tune_loop("PID", "speed", n_admissible=8, case=speed_case, seed=tuning.TUNE_SEED + 7)
+    assert c.spec != a.spec  # another seed explores other points
+    assert a.cost < a.baseline_cost  # the search improves on the paper's gains it starts from
 
 
-def test_objective_of_a_diverged_run_is_infinite():
-    sc = load_scenario("paper/speed")
-    r = auvtrack.simulate(sc, "PID")
-    bad = replace(r, summary={**r.summary, "diverged": True})
-    assert tuning.objective(bad, sc, "speed") == math.inf
+def test_gate_refuses_what_it_must_and_admits_the_shipped_tuned_families(heading_case):
+    base = heading_case.runs[0].autopilot
+    # the paper's heading PID is stable but far from the robustness target (Ms ~ 6)
+    assert tuning.gate_violation(base, heading_case) > 0
+    # Ki = 500 destabilises the yaw loop: refused with a larger violation
+    unstable = base.model_copy(update={"heading": LoopSpec(type="PID", kp=100.0, ki=500.0, kd=100.0)})
+    assert tuning.gate_violation(unstable, heading_case) > tuning.gate_violation(base, heading_case)
+    sc = load_scenario("tuning/heading")
+    for family in ("PID", "FLC", "FAPID"):
+        assert tuning.gate_violation(sc.autopilot(family), heading_case) == 0.0, family
+
+
+def test_cost_is_normalised_error_plus_total_variation(speed_case):
+    """The cost's effort term is the kernel's total-variation accumulator, equal to the recorded signal's."""
+    rmse, cost = tuning._costs_of(speed_case, [speed_case.runs[0].autopilot])
+    np.testing.assert_allclose(rmse[0] / speed_case.reference_rmse, 1.0, rtol=1e-12)  # the normaliser is the paper PID
+    sc = speed_case.draws[0]
+    r = auvtrack.simulate(sc, tuning.PAPER_FAMILY)
+    trim = auvtrack.model.trim_inputs(sc.vehicle.build(), sc.initial.vector())[0]  # the thrust before t = 0
+    tv = float(np.sum(np.abs(np.diff(r["tau_u"])))) + abs(r["tau_u"][0] - trim)
+    assert r.summary["total_variation_tau_u"] == pytest.approx(tv, rel=1e-9)
+    expected = 1.0 + tuning.EFFORT_WEIGHT * tv / (sc.actuators.tau_u_max * r.summary["simulated_time"])
+    assert cost[0, 0] == pytest.approx(expected, rel=1e-9)
+
+
+def test_saturating_or_diverging_candidates_cost_infinity(speed_case):
+    # a bang-bang FLC (huge output scaling) saturates the thruster most of the time
+    ap = speed_case.runs[0].autopilot
+    bang = ap.model_copy(update={"speed": LoopSpec(type="FLC", ke=50.0, kec=0.1, ku=1e7, flc_mode="incremental")})
+    _, cost = tuning._costs_of(speed_case, [bang])
+    assert np.all(np.isinf(cost))
 
 
 def test_candidate_spec_maps_the_unit_cube():
-    base = load_scenario("paper/speed").controllers["PID"].speed
+    base = LoopSpec(type="PID", kp=100.0, ki=20.0, kd=0.0)
     dims = tuning.search_space("FAPID", "speed", base)
     assert [d.name for d in dims] == ["ke", "kec", "frac_kp", "frac_ki", "frac_kd"]
     lo = tuning.candidate_spec("FAPID", "speed", base, dims, np.zeros(5))
     hi = tuning.candidate_spec("FAPID", "speed", base, dims, np.ones(5))
     assert lo.ke == pytest.approx(0.1) and hi.ke == pytest.approx(100.0)  # log-uniform over 0.1/e .. 100/e, e = 1
-    assert (lo.dkp, hi.dkp) == (0.0, pytest.approx(400.0))  # 0 .. 4 K0
-    assert hi.dkd == pytest.approx(400.0)  # Kd0 = 0: the Kd increment is scaled by Kp0
+    assert (lo.dkp, hi.dkp) == (0.0, pytest.approx(200.0))  # 0 .. 2 K0
+    assert hi.dkd == pytest.approx(200.0)  # Kd0 = 0: the Kd increment is scaled by Kp0
     assert hi.gain_bounds.kp == (10.0, math.inf)  # projected to >= 0.1 K0
-    mid = tuning.Dim("k", 1.0, 100.0).value(0.5)
-    assert mid == pytest.approx(10.0)
+    pid = tuning.search_space("PID", "speed", base)
+    assert [d.name for d in pid] == ["kp", "ki"]  # the speed loop stays a PI, as the paper's
+    mid = tuning.candidate_spec("PID", "speed", base, pid, np.full(2, 0.5))
+    assert (mid.kp, mid.ki) == (pytest.approx(100.0), pytest.approx(20.0))  # the centre is the paper's gains
 
 
-def test_shipped_tuned_values_are_what_the_procedure_produces():
-    """Rerunning the tuning with the default budget gives the shipped library, to the printed digit."""
-    results = tuning.tune_all()
-    text = resources.files("auvtrack.scenarios").joinpath("paper", "controllers.toml").read_text()
-    shipped_section = tuning.TUNED_MARKER + text.split(tuning.TUNED_MARKER, 1)[1]
-    assert tuning.tuned_section(results) == shipped_section
-    # and the parsed values agree family by family (guards against a formatting-only match)
-    shipped = tomllib.loads(text)["controllers"]
-    for r in results:
-        ref = shipped[r.family][r.loop]
-        for name in ("ke", "kec", "ku", "dkp", "dki", "dkd"):
-            if name in ref:
-                assert float(f"{getattr(r.spec, name):.6g}") == ref[name], (r.family, r.loop, name)
-        assert r.evaluations == tuning.N_SOBOL + tuning.N_REFINE
+def test_fapid_uses_the_tuned_pid_as_k0():
+    _, shipped = _shipped()
+    for loop in ("speed", "depth", "heading"):
+        pid, fapid = shipped["PID"][loop], shipped["FAPID"][loop]
+        assert (fapid["kp"], fapid["ki"], fapid["kd"]) == (pid["kp"], pid["ki"], pid["kd"]), loop
+
+
+def test_shipped_flc_speed_stage_is_what_the_protocol_produces(speed_case):
+    """Rerunning one stage with the full budget reproduces the shipped values to the printed digit.
+
+    (The whole protocol takes minutes; every stage is seeded the same way, and the speed case has no other loop, so
+    this stage does not depend on the others.)
+    """
+    text, shipped = _shipped()
+    r = tuning.tune_loop("FLC", "speed", case=speed_case)
+    assert r.evaluations == tuning.N_ADMISSIBLE
+    ref = shipped["FLC"]["speed"]
+    for name in ("ke", "kec", "ku"):
+        assert float(f"{getattr(r.spec, name):.6g}") == ref[name], name
+    assert f"# FLC speed: cost {r.cost:.6g}" in text

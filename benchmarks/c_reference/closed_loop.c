@@ -41,7 +41,7 @@ enum { G_MODE, G_MIN_DIST, G_PATH_KIND, G_PATH_X0, G_PATH_Y0, G_PATH_AMP, G_PATH
 enum { PATH_NONE, PATH_LINE, PATH_SINUSOID, PATH_PULSE };
 #define GUIDE_PURSUIT 1
 enum { A_SSE = 0, A_IAE = 4, A_EFFORT = 8, A_SAT = 11, A_STEPS = 14, A_DIVERGED, A_DIV_STEP, A_POS_SSE,
-       A_POS_MAX, A_LAT_SSE, A_XT_SSE, A_3D_SSE, N_ACC };
+       A_POS_MAX, A_LAT_SSE, A_XT_SSE, A_3D_SSE, A_TV, N_ACC = A_TV + 3 };
 #define MAX_SPEED 50.0
 #define MAX_RATE 20.0
 #define PI 3.141592653589793
@@ -230,6 +230,7 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
     psi_ref = s[4];
     act[0] = a[A_INIT_U]; act[1] = a[A_INIT_D]; act[2] = a[A_INIT_R];
     double wave_t0 = d[D_PHASE_REF] != 0.0 ? -1.0 : 0.0;
+    double prev_u = act[0], prev_q = plane_gain(a, s[5]) * act[1], prev_r = act[2];
     for (int64_t k = 0; k < n_steps; k++) {
         double t = (double)k * ts;
         const double *r = ref + k * N_REF;
@@ -286,6 +287,10 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
         acc[A_EFFORT + 0] += fabs(tau_u) * ts;
         acc[A_EFFORT + 1] += fabs(tau_q) * ts;
         acc[A_EFFORT + 2] += fabs(tau_r) * ts;
+        acc[A_TV + 0] += fabs(tau_u - prev_u);
+        acc[A_TV + 1] += fabs(tau_q - prev_q);
+        acc[A_TV + 2] += fabs(tau_r - prev_r);
+        prev_u = tau_u; prev_q = tau_q; prev_r = tau_r;
         if (fabs(ach[0]) >= a[A_TAUU_MAX]) acc[A_SAT + 0] += 1.0;
         if (fabs(ach[1]) >= fabs(plane_gain(a, s[5])) * a[A_DELTA_MAX] * (1.0 - 1e-12) && cmd_q != 0.0)
             acc[A_SAT + 1] += 1.0;

@@ -97,7 +97,9 @@ def _results_table(outcomes):
     from rich.table import Table
 
     table = Table(title="ours beside the paper (normalized RMSE is sum-to-one over the controllers of an experiment)")
-    for col in ("experiment", "controller", "RMSE", "nRMSE", "paper nRMSE", "tau [s]", "paper tau [s]", "note"):
+    cols = ("experiment", "controller", "RMSE", "mean [95% CI] over draws", "nRMSE", "paper nRMSE", "tau [s]",
+            "paper tau [s]", "note")  # fmt: skip
+    for col in cols:
         table.add_column(col, justify="right" if col not in ("experiment", "controller", "note") else "left")
     for o in outcomes:
         sc = o.scenario
@@ -110,12 +112,38 @@ def _results_table(outcomes):
                 f"{sc.name} ({sc.paper_section})" if i == 0 else "",
                 name,
                 f"{row['rmse']:.4g} {unit}",
+                _interval_text(o, name),
                 f"{row['nrmse']:.3f}" if row.get("nrmse") == row.get("nrmse") else "-",
                 f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
                 f"{tau:.2f} ({'eff' if tau_key == 'tau_effective' else 'tau63'})" if tau is not None else "-",
                 f"{paper_tau:.2f}" if paper_tau is not None else "-",
                 "DIVERGED" if row.get("diverged") else "",
             )
+        table.add_section()
+    return table
+
+
+def _interval_text(outcome, name: str) -> str:
+    if outcome.draws is None or name not in outcome.draws.intervals:
+        return "-"
+    m, lo, hi = outcome.draws.intervals[name]
+    return f"{m:.4g} [{lo:.4g}, {hi:.4g}]"
+
+
+def _verdict_table(outcomes):
+    from rich.table import Table
+
+    table = Table(title="paired verdicts over the seeded draws (95 % bootstrap interval of mean RMSE_A - RMSE_B)")
+    for col in ("experiment", "A", "B", "mean A - B", "95% CI", "verdict"):
+        table.add_column(col, justify="right" if col in ("mean A - B", "95% CI") else "left")
+    for o in outcomes:
+        if o.draws is None:
+            continue
+        for i, p in enumerate(o.draws.pairs):
+            table.add_row(
+                f"{o.scenario.name} (n={len(o.draws.values[p.a])})" if i == 0 else "", p.a, p.b,
+                f"{p.mean_difference:+.4g}", f"[{p.ci95[0]:+.3g}, {p.ci95[1]:+.3g}]", p.verdict,
+            )  # fmt: skip
         table.add_section()
     return table
 
@@ -127,9 +155,14 @@ def reproduce(
     json_file: Annotated[Path | None, typer.Option("--json", help="Also write the JSON summary here.")] = None,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Draw the figures.")] = True,
     fmt: Annotated[str, typer.Option("--format", help="Time-series format: parquet or csv.")] = "parquet",
+    draws: Annotated[
+        int, typer.Option("--draws", help="Seeded draws per experiment for the intervals and verdicts (0: none).")
+    ] = 24,
 ) -> None:
     """Run the paper's six experiments with all their controllers and compare with the paper."""
     _check_reproduce_outputs(out, json_file)
+    if draws == 1 or draws < 0:
+        _fail(f"--draws: must be 0 or >= 2 (got {draws})")
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)
@@ -154,7 +187,7 @@ def reproduce(
         task = progress.add_task("compiling / simulating", total=len(scenarios))
         for sc in scenarios:
             progress.update(task, description=f"simulating {sc.name}")
-            outcomes.append(run_experiment(sc))
+            outcomes.append(run_experiment(sc, n_draws=draws))
             progress.advance(task)
         progress.update(task, description="writing results")
         for o in outcomes:
@@ -170,18 +203,22 @@ def reproduce(
             _draw_reproduce_figures(outcomes, out / "figures")
         progress.update(task, description="done")
     console.print(_results_table(outcomes))
+    if draws:
+        console.print(_verdict_table(outcomes))
     console.print(f"results in {out}/ (summary.json, runs/, figures/)")
 
 
 def _draw_reproduce_figures(outcomes, fig_dir: Path) -> None:
     from auvtrack.fuzzy import table1
     from auvtrack.model import paper_auv
-    from auvtrack.plots.experiments import plot_experiment
+    from auvtrack.plots.experiments import plot_experiment, plot_pareto
     from auvtrack.plots.fuzzy import plot_control_surfaces, plot_membership
     from auvtrack.plots.stability import plot_surge_time_constant
 
     for o in outcomes:
         _save_figure(plot_experiment(o), fig_dir / f"{o.scenario.name}.png")
+    if any(o.draws is not None for o in outcomes):
+        _save_figure(plot_pareto(outcomes), fig_dir / "pareto.png")
     systems = table1()
     _save_figure(plot_membership(systems[0]), fig_dir / "membership_functions.png")
     _save_figure(plot_control_surfaces(systems), fig_dir / "control_surfaces.png")
@@ -235,58 +272,98 @@ def run(
 @app.command()
 def certify(
     scenario: Annotated[str, typer.Argument(help="Scenario whose controllers to certify.")] = "paper/comprehensive",
-    controller: Annotated[str, typer.Option("--controller", "-c", help="Controller family.")] = "FAPID",
-    json_out: Annotated[bool, typer.Option("--json", help="Print JSON instead of the table.")] = False,
-    heave: Annotated[bool, typer.Option("--heave/--no-heave", help="Depth cascade with heave coupling.")] = False,
-    tf: Annotated[float, typer.Option("--tf", help="Derivative filter time constant of the model [s].")] = 0.0,
+    controller: Annotated[
+        list[str] | None, typer.Option("--controller", "-c", help="Controller families (default: all compared).")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print JSON instead of the text.")] = False,
+    ms_max: Annotated[float, typer.Option("--ms-max", help="Robustness target: largest sensitivity peak.")] = 2.0,
     speed: Annotated[float | None, typer.Option("--speed", help="Cruise speed U0 [m/s] (default: scenario).")] = None,
+    continuous: Annotated[
+        bool, typer.Option("--continuous", help="Also the continuous-time certificates (Routh, vertices, LMI).")
+    ] = False,
+    heave: Annotated[bool, typer.Option("--heave/--no-heave", help="--continuous: depth cascade with heave.")] = False,
+    tf: Annotated[float, typer.Option("--tf", help="--continuous: derivative filter of the model [s].")] = 0.0,
 ) -> None:
-    """Certify the scheduled gains of a controller: per-channel vertex test, Lyapunov certificate, margins.
+    """Certify every controller on the simulated plant: discrete-time stability and margins of each loop.
 
-    Exit code 0 if no channel is unstable, 1 if one is, 2 for bad input.
+    The gate (auvtrack.control.gate) is the same for every family: the sampled closed loop with heave, derivative
+    filters, zero-order hold and actuator lags; FAPID at every vertex of its gain box, FLC by its local
+    linearisation (and its slope box as evidence), DFFL by its linearisation. Exit code 0 if every controller is
+    stable, 1 if one is not, 2 for bad input.
     """
     import numpy as np
 
-    from auvtrack.control.certification import certify_autopilot
+    from auvtrack.control.gate import gate
     from auvtrack.scenarios.loader import load_scenario
+    from auvtrack.sim.limits import check_memory
     from auvtrack.sim.runner import sample_references
 
     sc = load_scenario(scenario)
-    if controller not in sc.controllers:
-        _fail(f"--controller: unknown controller {controller!r}; known: {', '.join(sorted(sc.controllers))}")
+    check_memory(sc.simulation, 1, record=False, what="auvtrack certify")  # before sampling the references
+    names = list(controller) if controller else list(sc.compare)
+    for name in names:
+        if name not in sc.controllers:
+            _fail(f"--controller: unknown controller {name!r}; known: {', '.join(sorted(sc.controllers))}")
     cruise = speed if speed is not None else float(np.max(np.abs(sample_references(sc.reference, sc.simulation)[:, 0])))
-    report = certify_autopilot(sc.autopilot(controller), sc.vehicle.nominal(), speed=cruise or 1.0, heave=heave, tf=tf)
+    cruise = cruise or 1.0
+    reports, extra = {}, {}
+    for name in names:
+        reports[name] = gate(
+            sc.autopilot(name), sc.vehicle.nominal(), sc.actuators, sample_time=sc.simulation.sample_time,
+            speed=cruise, ms_max=ms_max,
+        )  # fmt: skip
+        if continuous:
+            from auvtrack.control.certification import certify_autopilot
+
+            try:
+                extra[name] = certify_autopilot(
+                    sc.autopilot(name), sc.vehicle.nominal(), speed=cruise, heave=heave, tf=tf
+                )
+            except ConfigError as exc:  # no PID-type loop (DFFL, FLC): say so, the gate above still applies
+                extra[name] = str(exc)
     if json_out:
-        typer.echo(json.dumps(report.to_dict(), indent=2))
+        out = {"scenario": sc.name, "speed": cruise, "controllers": {}}
+        for name, rep in reports.items():
+            entry = rep.to_dict()
+            if name in extra:
+                entry["continuous"] = extra[name] if isinstance(extra[name], str) else extra[name].to_dict()
+            out["controllers"][name] = entry
+        typer.echo(json.dumps(out, indent=2))
     else:
-        typer.echo(f"{controller} in {sc.name}: vehicle {sc.vehicle.nominal().name}")
-        typer.echo(report.format_text())
-    if any(ch.verdict == "UNSTABLE" for ch in report.channels.values()):
+        for name, rep in reports.items():
+            verdict = "PASSED" if rep.passed else ("stable, margin target missed" if rep.stable else "UNSTABLE")
+            typer.echo(f"{name} in {sc.name} ({verdict}):")
+            typer.echo("  " + rep.summary())
+            if name in extra:
+                typer.echo(extra[name] if isinstance(extra[name], str) else extra[name].format_text())
+    if not all(rep.stable for rep in reports.values()):
         raise typer.Exit(1)
 
 
 @app.command()
 def tune(
     write: Annotated[bool, typer.Option("--write", help="Rewrite the tuned section of the shipped library.")] = False,
-    family: Annotated[list[str] | None, typer.Option("--family", help="FLC and/or FAPID (default both).")] = None,
+    family: Annotated[
+        list[str] | None, typer.Option("--family", help="PID, FLC and/or FAPID (default all three).")
+    ] = None,
 ) -> None:
-    """Re-run the deterministic tuning of the FLC and FAPID scalings (see auvtrack.tuning)."""
+    """Re-run the fair tuning protocol of the PID, FLC and FAPID families (see auvtrack.tuning)."""
     from auvtrack import tuning
 
-    families = list(family) if family else ["FLC", "FAPID"]
+    families = list(family) if family else list(tuning.FAMILIES)
     for f in families:
-        if f not in ("FLC", "FAPID"):
-            _fail(f"--family: must be FLC or FAPID (got {f!r})")
-    if write and sorted(families) != ["FAPID", "FLC"]:
-        _fail(f"--write rewrites the whole tuned section (FLC and FAPID): drop --family (got {families})")
+        if f not in tuning.FAMILIES:
+            _fail(f"--family: must be one of {', '.join(tuning.FAMILIES)} (got {f!r})")
+    if write and sorted(families) != sorted(tuning.FAMILIES):
+        _fail(f"--write rewrites the whole tuned section (PID, FLC and FAPID): drop --family (got {families})")
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     with Progress(
-        TextColumn("[bold]tuning"), BarColumn(), TextColumn("{task.completed}/{task.total} candidates"),
+        TextColumn("[bold]tuning"), BarColumn(), TextColumn("{task.completed}/{task.total} admissible candidates"),
         TimeRemainingColumn(), console=_console(),
     ) as progress:  # fmt: skip
-        total = len(families) * len(tuning.TUNING_CASES) * (tuning.N_SOBOL + tuning.N_REFINE)
-        task = progress.add_task("tuning", total=total)
+        stages = len(set(families) | {"PID"}) * len(tuning.TUNING_CASES)  # the PID baseline is always tuned first
+        task = progress.add_task("tuning", total=stages * tuning.N_ADMISSIBLE)
         results = tuning.tune_all(families, progress=lambda n: progress.advance(task, n))
     text = tuning.tuned_section(results)
     typer.echo(text)

@@ -24,6 +24,7 @@ import numpy as np
 
 from auvtrack import metrics
 from auvtrack._version import __version__
+from auvtrack.comparison import N_DRAWS, TEST_SEED, DrawComparison, compare_over_draws
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.result import Result
@@ -59,10 +60,14 @@ class ExperimentOutcome:
     results: dict[str, Result]
     errors: dict[str, np.ndarray]
     table: dict[str, dict[str, Any]] = field(default_factory=dict)
+    draws: DrawComparison | None = None
 
     def nrmse(self) -> dict[str, float]:
-        """Sum-to-one normalised RMSE over the compared controllers (paper-notes section 4)."""
-        return metrics.normalized_rmse({k: v["rmse"] for k, v in self.table.items()})
+        """Sum-to-one normalised RMSE (paper-notes section 4) over the controllers the paper compares (the keys of
+        the scenario's ``paper_nrmse``; all compared controllers if it has none). ``PIDpaper`` (the paper's printed
+        gains) is reported beside them but is not one of the three: the fair comparison uses the retuned PID."""
+        names = [k for k in self.scenario.paper_nrmse if k in self.table] or list(self.table)
+        return metrics.normalized_rmse({k: self.table[k]["rmse"] for k in names})
 
 
 def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[str, Any]:
@@ -101,8 +106,18 @@ def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[
     return out
 
 
-def run_experiment(scenario: Scenario | str, controllers: list[str] | None = None) -> ExperimentOutcome:
-    """Simulate every compared controller of ``scenario`` in one batch and measure them."""
+def run_experiment(
+    scenario: Scenario | str,
+    controllers: list[str] | None = None,
+    *,
+    n_draws: int = N_DRAWS,
+    seed: int = TEST_SEED,
+) -> ExperimentOutcome:
+    """Simulate every compared controller of ``scenario`` in one batch and measure them.
+
+    The nominal run (the scenario as written) gives the trajectories, figures and the paper-format table; with
+    ``n_draws >= 2`` the controllers are also compared over seeded draws (:mod:`auvtrack.comparison`).
+    """
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     results = run_batch_specs(scenario_runs(sc, controllers), sc.simulation)
     by_name = {r.label: r for r in results}
@@ -111,6 +126,8 @@ def run_experiment(scenario: Scenario | str, controllers: list[str] | None = Non
     outcome = ExperimentOutcome(scenario=sc, results=by_name, errors=errors, table=table)
     for name, value in outcome.nrmse().items():
         table[name]["nrmse"] = value
+    if n_draws >= 2:
+        outcome.draws = compare_over_draws(sc, list(by_name), n_draws=n_draws, seed=seed)
     return outcome
 
 
@@ -145,6 +162,7 @@ def experiment_summary(outcome: ExperimentOutcome) -> dict[str, Any]:
             "paper": dict(sc.paper_nrmse),
             "paper_tau": dict(sc.paper_tau),
             "paper_tau_kind": sc.paper_tau_kind if sc.paper_tau else None,
+            "draws": outcome.draws.to_dict() if outcome.draws is not None else None,
         }
     )
 

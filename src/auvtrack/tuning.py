@@ -1,25 +1,36 @@
-"""Deterministic tuning of the FLC and FAPID scalings on the nominal single-loop cases.
+"""One fair tuning protocol for every controller family (PID, FLC, FAPID), fixed before any tuning was run.
 
-The paper tunes its baselines once on the nominal case and keeps them fixed, and tunes the FLC "with the same
-performance indices" (Section 5). We make that a procedure in code, the same for FLC and FAPID:
+The paper tunes its baselines "once on the nominal case" and the FLC "with the same performance indices"
+(Section 5) but gives neither the procedure nor the budget. A comparison is only as fair as its tuning, so here it
+is, the same for every family and loop:
 
-* each compared loop is tuned on its own nominal experiment: ``speed`` on paper/speed, ``depth`` on paper/depth,
-  ``heading`` on paper/horizontal (the single-loop cases; the 3-D, added-mass and wave cases are never used);
-* the objective is the experiment's own RMSE (the tracked error of :mod:`auvtrack.experiments`) times
-  ``1 + S``, where S is the mean slew rate of the loop's actuator (total variation per second) divided by its
-  limit. Without that factor the search rewards bang-bang chatter of the actuator (the paper tunes for IAE with
-  "reasonable" responses, not for chatter); with it a full-scale swing per second doubles the cost;
-* the search is a scrambled Sobol design of ``N_SOBOL`` points over the unit cube of the parameters (mapped to
-  log-uniform ranges for scalings, uniform fractions of K0 for the gain increments), then ``N_REFINE`` Gaussian
-  perturbations (sigma ``REFINE_SIGMA`` in the unit cube) around the best point: the same budget for both
-  families and every loop;
-* a FAPID candidate whose reachable gain box is not certified (every vertex stable by the exact test; the depth
-  cascade by its numeric vertex + grid check) is rejected before it is simulated: the fuzzy layer may only
-  schedule certified gains;
-* every random number comes from seeded generators (``SEED``), so rerunning gives the same parameters.
+* **Plant and actuators**: the scenario's (every paper scenario has the same realistic actuators: thruster lag
+  0.2 s and rate limit 1000 N/s, 0.05 s plane and rudder servos), the same 100 Hz sample time.
+* **Cases**: each loop is tuned on its own case, on ``N_TUNE_DRAWS`` seeded draws (:mod:`auvtrack.comparison`,
+  seed ``TUNE_SEED``; the reported comparison uses other draws): ``speed`` on paper/speed, ``depth`` on
+  paper/depth, ``heading`` on tuning/heading (a path in a beam sea: a heading scheduler must be tuned on a case
+  with a disturbance to reject). The 3-D, added-mass and wave experiments are never seen by the tuning.
+* **Cost** (fixed in advance): the mean over the draws of ``RMSE / RMSE_paper + EFFORT_WEIGHT * TV / (limit T)``,
+  where RMSE is the case's tracked error, RMSE_paper the paper PID's on the same draw (a normalisation
+  constant), TV the total variation of the loop's applied actuator (N, N m) over the run, ``limit`` the actuator's
+  limit and T the duration: a controller that swings its actuator full scale once per second pays as much as one
+  that doubles its tracking error. Caps: a run that diverges, or saturates the loop's actuator more than
+  ``SATURATION_CAP`` of the time, costs infinity.
+* **Gate** (the same for every family): a candidate is *admissible* only if its autopilot passes
+  :func:`auvtrack.control.gate.gate` on the simulated plant (discrete time, heave, filters, actuator lags;
+  PID exactly, FAPID at every vertex of its reachable gain box, FLC by its local linearisation) with a sensitivity
+  peak ``Ms <= MS_MAX`` on every loop. Inadmissible candidates are not simulated and do not count; CMA-ES ranks
+  them by their distance from the gate (:func:`gate_violation`).
+* **Budget**: ``N_ADMISSIBLE`` admissible candidates per family and loop (at most ``MAX_PROPOSALS`` proposals),
+  proposed by CMA-ES (the ``cma`` package, seeded, in the unit cube of the parameters: log-uniform ranges for
+  gains and scalings, uniform fractions of K0 for the FAPID gain increments).
+* **Order**: the PID baseline is retuned first (each loop with the other loops at the paper's gains); FLC and
+  FAPID are then tuned with the other loops at the tuned PID, and FAPID's base gains K0 are the tuned PID's
+  (Section 3: the fuzzy layer improves an existing PID). The paper's printed gains stay available as the family
+  ``PIDpaper``.
 
-``auvtrack tune`` prints the result and, with ``--write``, rewrites the tuned section of the shipped controller
-library (``scenarios/paper/controllers.toml``).
+Rerunning gives the shipped values exactly (everything is seeded); ``auvtrack tune --write`` rewrites the tuned
+section of ``scenarios/paper/controllers.toml``.
 """
 
 from __future__ import annotations
@@ -31,30 +42,36 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
-from auvtrack.control.spec import GainBounds, LoopSpec
-from auvtrack.experiments import tracked_error
+from auvtrack.comparison import SUMMARY_KEY, draw_scenarios
+from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
-from auvtrack.sim.result import Result
-from auvtrack.sim.runner import run_batch_specs
+from auvtrack.sim.runner import RunSpec, run_batch_specs
 
-SEED = 20250926  # the paper's publication date
-N_SOBOL = 128
-N_REFINE = 64
-REFINE_SIGMA = 0.05
-OBJECTIVE_RECORD_EVERY = 1  # every sample, so the slew rate sees chatter
-CHUNK = 32
+TUNE_SEED = 20250926  # the paper's publication date
+N_TUNE_DRAWS = 3
+N_ADMISSIBLE = 96
+MAX_PROPOSALS = 20 * N_ADMISSIBLE
+POPSIZE = 12
+EFFORT_WEIGHT = 1.0
+SATURATION_CAP = 0.25
+MS_MAX = 2.0
 
-TUNING_CASES = {"speed": "paper/speed", "depth": "paper/depth", "heading": "paper/horizontal"}
+FAMILIES = ("PID", "FLC", "FAPID")
+TUNING_CASES = {"speed": "paper/speed", "depth": "paper/depth", "heading": "tuning/heading"}
+PAPER_FAMILY = "PIDpaper"
 # typical error and error-rate magnitudes of each loop (SI), centring the search ranges of ke and kec
-TYPICAL = {"speed": (1.0, 0.5), "depth": (10.0, 0.5), "heading": (1.0, 0.2)}
+TYPICAL = {"speed": (1.0, 0.5), "depth": (3.0, 0.5), "heading": (1.0, 0.2)}
 FLC_KU_RANGE = {"speed": (30.0, 30000.0), "depth": (0.02, 2.0), "heading": (30.0, 5000.0)}
 FLC_MODE = {"speed": "incremental", "depth": "absolute", "heading": "absolute"}
-MAX_FRACTION = 4.0  # FAPID: |dK| <= 4 K0 ...
+PID_GAINS = {"speed": ("kp", "ki"), "depth": ("kp", "ki", "kd"), "heading": ("kp", "ki", "kd")}  # speed: PI
+PID_RANGE = 10.0  # PID gains searched in [K_paper / 10, 10 K_paper]
+MAX_FRACTION = 2.0  # FAPID: |dK| <= 2 K0 ...
+_PENALTY = 1e3  # CMA-ES value of a refused or failed proposal, plus its gate violation
 GAIN_FLOOR = 0.1  # ... with the scheduled gains projected to >= 0.1 K0, so that no gain changes sign
-_CHANNEL = {"speed": "surge", "heading": "yaw"}
+# the actuator of each loop: (summary suffix, how to get its limit from the scenario)
+_ACTUATOR = {"speed": "tau_u", "depth": "tau_q", "heading": "tau_r"}
 
 
 @dataclass(frozen=True)
@@ -68,20 +85,19 @@ class Dim:
 
     def value(self, x: float) -> float:
         """Map x in [0, 1] to the parameter's range."""
+        x = min(max(float(x), 0.0), 1.0)
         if self.log:
             return float(math.exp(math.log(self.lo) + x * (math.log(self.hi) - math.log(self.lo))))
         return float(self.lo + x * (self.hi - self.lo))
 
 
-def _scaling_dims(loop: str) -> list[Dim]:
+def search_space(family: str, loop: str, base: LoopSpec) -> list[Dim]:
+    """The tuned parameters of ``family`` on ``loop``; ``base`` is the paper PID (PID) or K0 (FAPID)."""
+    if family == "PID":
+        return [Dim(g, getattr(base, g) / PID_RANGE, getattr(base, g) * PID_RANGE) for g in PID_GAINS[loop]]
     e, ec = TYPICAL[loop]
     # the input universes are [-3, 3]: ke ~ 3 / e puts a typical error at the universe edge
-    return [Dim("ke", 0.1 / e, 100.0 / e), Dim("kec", 0.1 / ec, 100.0 / ec)]
-
-
-def search_space(family: str, loop: str, base: LoopSpec) -> list[Dim]:
-    """The tuned parameters of ``family`` on ``loop`` (see module doc)."""
-    dims = _scaling_dims(loop)
+    dims = [Dim("ke", 0.1 / e, 100.0 / e), Dim("kec", 0.1 / ec, 100.0 / ec)]
     if family == "FLC":
         lo, hi = FLC_KU_RANGE[loop]
         return [*dims, Dim("ku", lo, hi)]
@@ -93,6 +109,8 @@ def search_space(family: str, loop: str, base: LoopSpec) -> list[Dim]:
 def candidate_spec(family: str, loop: str, base: LoopSpec, dims: Sequence[Dim], x: np.ndarray) -> LoopSpec:
     """The loop spec of one candidate point ``x`` in the unit cube."""
     v = {d.name: d.value(xi) for d, xi in zip(dims, x, strict=True)}
+    if family == "PID":
+        return base.model_copy(update=v)
     if family == "FLC":
         return LoopSpec(type="FLC", ke=v["ke"], kec=v["kec"], ku=v["ku"], flc_mode=FLC_MODE[loop])
     kd_scale = base.kd if base.kd > 0 else base.kp
@@ -105,126 +123,174 @@ def candidate_spec(family: str, loop: str, base: LoopSpec, dims: Sequence[Dim], 
     )  # fmt: skip
 
 
-def certified(loop: str, spec: LoopSpec, scenario: Scenario) -> bool:
-    """Whether the reachable gain box of a FAPID candidate passes the vertex test of its channel."""
-    if spec.type != "FAPID":
-        return True
-    from auvtrack.control.stability import GainBox, check_vertices
+@dataclass(frozen=True)
+class TuningCase:
+    """A loop's tuning case: the scenario, its seeded draws, and the paper PID's RMSE on each draw."""
 
-    box = spec.reachable_box()
-    gbox = GainBox(kp=box.kp, ki=box.ki, kd=box.kd)
-    params = scenario.vehicle.nominal()
-    if loop == "depth":
-        inner = scenario.controllers["PID"].pitch
-        report = check_vertices(
-            "depth", gbox, params, speed=scenario.reference.speed.value, inner=(inner.kp, inner.ki, inner.kd)
-        )
-    else:
-        report = check_vertices(_CHANNEL[loop], gbox, params)
-    return bool(report.all_stable)
+    loop: str
+    scenario: Scenario
+    draws: tuple[Scenario, ...]
+    runs: tuple[RunSpec, ...]  # one template run per draw (the paper PID autopilot)
+    reference_rmse: np.ndarray  # (n_draws,)
 
-
-# the actuator signal of each loop and its limit (for the slew-rate factor of the objective)
-_ACTUATOR = {"speed": "tau_u", "depth": "delta", "heading": "tau_r"}
+    @property
+    def actuator_limit(self) -> float:
+        """Limit of the loop's actuator (N or N m)."""
+        a = self.scenario.actuators
+        speed = self.scenario.reference.speed.value or 1.0
+        return {"speed": a.tau_u_max, "depth": a.pitch_moment_limit(speed), "heading": a.tau_r_max}[self.loop]
 
 
-def _limit(loop: str, scenario: Scenario) -> float:
-    a = scenario.actuators
-    return {"speed": a.tau_u_max, "depth": math.radians(a.plane_max_deg), "heading": a.tau_r_max}[loop]
+def tuning_case(loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED) -> TuningCase:
+    """Build the tuning case of ``loop`` (see module doc)."""
+    scenario = load_scenario(TUNING_CASES[loop])
+    draws = tuple(draw_scenarios(scenario, n_draws, seed))
+    runs = tuple(scenario_runs(sc, [PAPER_FAMILY], check_stability=False)[0] for sc in draws)
+    case = TuningCase(loop, scenario, draws, runs, np.ones(n_draws))
+    rmse, _ = _costs_of(case, [runs[0].autopilot])
+    return replace(case, reference_rmse=rmse[0])
 
 
-def objective(result: Result, scenario: Scenario, loop: str) -> float:
-    """RMSE of the tracked error times (1 + mean actuator slew rate / limit); inf if the run diverged."""
-    err = tracked_error(result, scenario)
-    if result.diverged or not np.isfinite(err).all():
-        return math.inf
-    u = result[_ACTUATOR[loop]]
-    slew = float(np.sum(np.abs(np.diff(u)))) / (result.time[-1] - result.time[0]) / _limit(loop, scenario)
-    return float(np.sqrt(np.mean(err**2))) * (1.0 + slew)
+def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.ndarray, np.ndarray]:
+    """(RMSE, cost) arrays of shape (n_candidates, n_draws), all candidates x draws in one kernel batch."""
+    runs = [replace(run, autopilot=ap) for ap in autopilots for run in case.runs]
+    results = run_batch_specs(runs, case.scenario.simulation, record=False)
+    n_draws = len(case.runs)
+    key, act = SUMMARY_KEY[case.scenario.metric], _ACTUATOR[case.loop]
+    rmse = np.empty((len(autopilots), n_draws))
+    cost = np.empty_like(rmse)
+    for k, res in enumerate(results):
+        i, j = divmod(k, n_draws)
+        s = res.summary
+        rmse[i, j] = s[key]
+        tv = s[f"total_variation_{act}"] / (case.actuator_limit * s["simulated_time"])
+        bad = res.diverged or not math.isfinite(s[key]) or s[f"saturated_{act}"] > SATURATION_CAP
+        cost[i, j] = math.inf if bad else s[key] / case.reference_rmse[j] + EFFORT_WEIGHT * tv
+    return rmse, cost
 
 
-def evaluate(family: str, loop: str, specs: Sequence[LoopSpec], scenario: Scenario) -> np.ndarray:
-    """RMSE of the tracked error of each candidate on the loop's tuning case (inf if rejected or diverged)."""
-    sim = scenario.simulation.model_copy(update={"record_every": OBJECTIVE_RECORD_EVERY})
-    base_run = scenario_runs(scenario, ["PID"], check_stability=False)[0]  # candidates are certified below
-    values = np.full(len(specs), math.inf)
-    todo = [i for i, s in enumerate(specs) if certified(loop, s, scenario)]
-    for start in range(0, len(todo), CHUNK):
-        idx = todo[start : start + CHUNK]
-        runs = [
-            replace(base_run, label=f"{family}-{i}", autopilot=base_run.autopilot.model_copy(update={loop: specs[i]}))
-            for i in idx
-        ]
-        values[idx] = [objective(r, scenario, loop) for r in run_batch_specs(runs, sim)]
-    return values
+def gate_violation(autopilot: Autopilot, case: TuningCase) -> float:
+    """How far a candidate is from admissible: 0 if it passes the gate (see module doc), else > 0.
+
+    ``100 (rho - 1)`` for an unstable vertex (rho: the largest spectral radius) plus ``max Ms - MS_MAX``, capped
+    at 1e3. CMA-ES ranks a refused proposal by this, so the search is led back into the admissible set.
+    """
+    from auvtrack.control.gate import gate
+
+    sc = case.scenario
+    report = gate(
+        autopilot, sc.vehicle.nominal(), sc.actuators, sample_time=sc.simulation.sample_time,
+        speed=sc.reference.speed.value or 1.0, ms_max=MS_MAX,
+    )  # fmt: skip
+    if report.passed:
+        return 0.0
+    ms = max((m.ms for m in report.margins.values()), default=0.0)
+    violation = 100.0 * max(report.spectral_radius - 1.0, 0.0) + max(ms - MS_MAX, 0.0)
+    return float(min(violation, 1e3)) if math.isfinite(violation) else 1e3
 
 
 @dataclass(frozen=True)
 class TuneResult:
-    """The best spec of one family on one loop, its objective, and the search record."""
+    """The best spec of one family on one loop, its cost, and the search record."""
 
     family: str
     loop: str
     spec: LoopSpec
     cost: float
-    baseline_cost: float
-    evaluations: int
-    rejected: int
+    baseline_cost: float  # the paper PID's cost on the same case
+    evaluations: int  # admissible candidates simulated
+    rejected: int  # proposals refused by the gate
 
 
 def tune_loop(
     family: str,
     loop: str,
     *,
-    n_sobol: int = N_SOBOL,
-    n_refine: int = N_REFINE,
-    seed: int = SEED,
+    others: dict[str, LoopSpec] | None = None,
+    n_admissible: int = N_ADMISSIBLE,
+    seed: int = TUNE_SEED,
+    case: TuningCase | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> TuneResult:
-    """Tune one family on one loop with the fixed budget ``n_sobol + n_refine`` (see module doc)."""
-    scenario = load_scenario(TUNING_CASES[loop])
-    base = getattr(scenario.controllers["PID"], loop)
+    """Tune ``family`` on ``loop`` with CMA-ES until ``n_admissible`` admissible candidates were simulated.
+
+    Parameters
+    ----------
+    family : "PID", "FLC" or "FAPID"
+    loop : "speed", "depth" or "heading"
+    others : dict, optional
+        Specs of the case's other loops (default: the paper PID's). For FAPID ``others[loop]``, if given, is K0.
+    n_admissible : int
+        Budget of admissible (gated, simulated) candidates.
+    seed : int
+        Seed of CMA-ES.
+    """
+    import cma
+
+    case = case or tuning_case(loop)
+    others = dict(others or {})
+    paper = case.runs[0].autopilot
+    base_ap = paper.model_copy(update={k: v for k, v in others.items() if k != loop and k in case.scenario.loops})
+    base = others.get(loop, getattr(paper, loop)) if family == "FAPID" else getattr(paper, loop)
     dims = search_space(family, loop, base)
-    sobol = qmc.Sobol(d=len(dims), scramble=True, seed=seed).random(n_sobol)
-    specs = [candidate_spec(family, loop, base, dims, x) for x in sobol]
-    values = evaluate(family, loop, specs, scenario)
-    if progress:
-        progress(n_sobol)
-    best = int(np.argmin(values))
-    rng = np.random.default_rng(seed + 1)
-    local = np.clip(sobol[best] + REFINE_SIGMA * rng.standard_normal((n_refine, len(dims))), 0.0, 1.0)
-    specs_local = [candidate_spec(family, loop, base, dims, x) for x in local]
-    values_local = evaluate(family, loop, specs_local, scenario)
-    if progress:
-        progress(n_refine)
-    all_specs, all_values = [*specs, *specs_local], np.concatenate([values, values_local])
-    best = int(np.argmin(all_values))
-    if not np.isfinite(all_values[best]):
-        raise RuntimeError(f"no admissible {family} candidate on the {loop} loop")
-    baseline = evaluate("PID", loop, [base], scenario)[0]
-    return TuneResult(
-        family=family,
-        loop=loop,
-        spec=all_specs[best],
-        cost=float(all_values[best]),
-        baseline_cost=float(baseline),
-        evaluations=len(all_specs),
-        rejected=int(np.sum(~np.isfinite(all_values))),
+    es = cma.CMAEvolutionStrategy(
+        [0.5] * len(dims), 0.25, {"bounds": [0.0, 1.0], "popsize": POPSIZE, "seed": seed, "verbose": -9}
     )
+    best_spec, best_cost, n_eval, n_rejected, n_prop = None, math.inf, 0, 0, 0
+    while n_eval < n_admissible and n_prop < MAX_PROPOSALS:
+        xs = es.ask()
+        n_prop += len(xs)
+        specs = [candidate_spec(family, loop, base, dims, np.asarray(x)) for x in xs]
+        aps = [base_ap.model_copy(update={loop: s}) for s in specs]
+        violation = np.array([gate_violation(ap, case) for ap in aps])
+        ok = violation == 0.0
+        values = np.full(len(xs), math.inf)
+        idx = [i for i, good in enumerate(ok) if good][: n_admissible - n_eval]
+        if idx:
+            _, cost = _costs_of(case, [aps[i] for i in idx])
+            values[idx] = cost.mean(axis=1)
+        n_eval += len(idx)
+        n_rejected += int(np.sum(~ok))
+        for i in idx:
+            if values[i] < best_cost:
+                best_spec, best_cost = specs[i], float(values[i])
+        # CMA needs a finite value for every proposal: the refused rank after every admissible one, ordered by
+        # how far they are from the gate; admissible runs that diverged or saturated rank just before them
+        es.tell(xs, [float(v) if np.isfinite(v) else _PENALTY + violation[i] for i, v in enumerate(values)])
+        if progress:
+            progress(len(idx))
+    if best_spec is None:
+        raise RuntimeError(f"no admissible {family} candidate on the {loop} loop in {n_prop} proposals")
+    _, baseline = _costs_of(case, [paper])
+    return TuneResult(family, loop, best_spec, best_cost, float(baseline.mean()), n_eval, n_rejected)
 
 
 def tune_all(
-    families: Sequence[str] = ("FLC", "FAPID"),
+    families: Sequence[str] = FAMILIES,
     loops: Sequence[str] = ("speed", "depth", "heading"),
     **kwargs: Any,
 ) -> list[TuneResult]:
-    """Tune every family on every loop (same procedure and budget for all)."""
-    return [tune_loop(f, lp, **kwargs) for f in families for lp in loops]
+    """Tune every family on every loop in the protocol's order (PID first; see module doc)."""
+    cases = {lp: tuning_case(lp) for lp in loops}
+    results: list[TuneResult] = []
+    pid: dict[str, LoopSpec] = {}
+    if "PID" in families or any(f != "PID" for f in families):
+        for lp in loops:
+            r = tune_loop("PID", lp, case=cases[lp], **kwargs)
+            pid[lp] = r.spec
+            if "PID" in families:
+                results.append(r)
+    for family in families:
+        if family == "PID":
+            continue
+        results += [tune_loop(family, lp, others=pid, case=cases[lp], **kwargs) for lp in loops]
+    return results
 
 
 TUNED_MARKER = "# --- tuned families"
 
 _FIELDS = {
+    "PID": ("type", "kp", "ki", "kd"),
     "FAPID": ("type", "kp", "ki", "kd", "ke", "kec", "dkp", "dki", "dkd", "gain_bounds"),
     "FLC": ("type", "ke", "kec", "ku", "flc_mode"),
 }
@@ -242,13 +308,14 @@ def _fmt(v: Any) -> str:
 def tuned_section(results: Sequence[TuneResult]) -> str:
     """TOML text of the tuned families (replaces everything after ``TUNED_MARKER`` in controllers.toml)."""
     lines = [
-        f"{TUNED_MARKER} (written by `auvtrack tune --write`; seed {SEED}, budget {N_SOBOL}+{N_REFINE} per loop) ---"
+        f"{TUNED_MARKER} (written by `auvtrack tune --write`; seed {TUNE_SEED}, {N_ADMISSIBLE} admissible "
+        f"candidates per family and loop, {N_TUNE_DRAWS} draws each, gate Ms <= {MS_MAX}) ---"
     ]
     for r in results:
         lines.append("")
         lines.append(
-            f"# {r.family} {r.loop}: tuning cost {r.cost:.6g} (PID baseline {r.baseline_cost:.6g}); "
-            f"{r.evaluations} candidates, {r.rejected} rejected"
+            f"# {r.family} {r.loop}: cost {r.cost:.6g} (paper PID {r.baseline_cost:.6g}); "
+            f"{r.evaluations} admissible candidates, {r.rejected} proposals refused by the gate"
         )
         lines.append(f"[controllers.{r.family}.{r.loop}]")
         for name in _FIELDS[r.family]:

@@ -6,9 +6,11 @@ pitch -> ``pitch``, heading -> ``yaw``, and the depth outer loop with the pitch 
 projection bounds: the gains the kernel can schedule). FLC and DFFL loops are not PID-type and get no
 certificate.
 
-Before a run, :func:`require_stable` rejects an autopilot whose reachable PID/FAPID gains contain an unstable
-frozen gain vector (the exact vertex test, with the paper's linearised loops: ideal derivative, depth
-kinematics z' = -U0 theta), raising :class:`~auvtrack.errors.ConfigError` naming the loop and the vertex.
+Before a run, :func:`require_stable` rejects an autopilot that the discrete-time gate
+(:mod:`auvtrack.control.gate`, the plant as simulated) finds unstable, raising
+:class:`~auvtrack.errors.ConfigError` naming the controller and the vertex. :func:`certify_autopilot` keeps the
+continuous-time certificates of :mod:`auvtrack.control.stability` (Routh, vertex proofs, common Lyapunov function)
+for the paper's idealised loops.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Any
 
 from auvtrack.control.spec import Autopilot, LoopSpec
 from auvtrack.errors import ConfigError
+from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.params import VehicleParams
 
 _CHANNEL = {"speed": "surge", "pitch": "pitch", "heading": "yaw"}
@@ -53,24 +56,29 @@ def certify_autopilot(autopilot: Autopilot, params: VehicleParams, *, speed: flo
     return certify(loops, params, speed=speed, heave=heave, **kw)
 
 
-def require_stable(autopilot: Autopilot, params: VehicleParams, *, speed: float, where: str) -> None:
-    """Raise ConfigError if any reachable frozen gain vector of a PID/FAPID loop is unstable (see module doc)."""
-    from auvtrack.control.stability import GainBox, check_vertices
+def require_stable(
+    autopilot: Autopilot,
+    params: VehicleParams,
+    *,
+    speed: float,
+    where: str,
+    actuators: ActuatorConfig | None = None,
+    sample_time: float = 0.05,
+) -> None:
+    """Raise ConfigError unless the discrete-time gate finds the autopilot stable on the simulated plant.
 
-    for channel, desc in certificate_loops(autopilot).items():
-        if channel == "depth":
-            outer, inner = (GainBox(**desc[k]["box"]) for k in ("outer", "inner"))
-            report = check_vertices("depth", outer, params, speed=speed, inner=inner)
-            loop = "depth"
-        else:
-            report = check_vertices(channel, GainBox(**desc["box"]), params)
-            loop = next(k for k, v in _CHANNEL.items() if v == channel)
-        if not report.all_stable:
-            bad = report.vertices[~report.stable]
-            vertex = tuple(round(float(v), 6) for v in (bad[0] if len(bad) else report.vertices[0]))
-            raise ConfigError(
-                f"{where}.{loop}",
-                vertex,
-                "gains outside the stable set: this (kp, ki, kd) vertex of the reachable "
-                "gains gives an unstable linearised loop (see `auvtrack certify`)",
-            )
+    The gate (:func:`auvtrack.control.gate.gate`) is the same for every family: the sampled closed loop of the
+    whole autopilot linearised at cruise, with heave, derivative filters, zero-order hold and actuator lags;
+    FAPID at every vertex of its reachable gain box, FLC by its local linearisation, DFFL by its linearisation.
+    Only stability is required to run; the robustness margin (``Ms``) is required of tuned candidates.
+    """
+    from auvtrack.control.gate import gate
+
+    report = gate(autopilot, params, actuators or ActuatorConfig(), sample_time=sample_time, speed=speed)
+    if not report.stable:
+        raise ConfigError(
+            where,
+            None,
+            f"the sampled closed loop is unstable (spectral radius {report.spectral_radius:.6f} > 1 at vertex "
+            f"{report.worst_vertex or 'nominal'}): see `auvtrack certify`",
+        )

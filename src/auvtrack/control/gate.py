@@ -49,6 +49,7 @@ Families:
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Mapping
@@ -255,10 +256,27 @@ class OpenLoop:
     b: np.ndarray
     c: np.ndarray
 
+    @functools.cached_property
+    def _modal(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Eigenvalues and residues ``(c V)_i (V^-1 b)_i`` of the loop, if ``a`` is well diagonalisable."""
+        lam, vec = np.linalg.eig(self.a)
+        if np.linalg.cond(vec) > 1e8:
+            return None
+        residues = (self.c.ravel() @ vec) * np.linalg.solve(vec, self.b.ravel())
+        return lam, residues
+
     def frequency_response(self, omega: np.ndarray, sample_time: float) -> np.ndarray:
-        """``L(exp(j omega Ts))`` at angular frequencies ``omega`` [rad/s], shape like ``omega``."""
+        """``L(exp(j omega Ts))`` at angular frequencies ``omega`` [rad/s], shape like ``omega``.
+
+        Evaluated in modal form, ``-sum_i r_i / (z - lambda_i)`` (O(n) per frequency instead of a linear solve,
+        which made the margins the gate's bottleneck), or by a solve per frequency when ``a`` is nearly defective.
+        """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         z = np.exp(1j * omega * sample_time)
+        modal = self._modal
+        if modal is not None:
+            lam, residues = modal
+            return -(residues[None, :] / (z[:, None] - lam[None, :])).sum(axis=1)
         n = self.a.shape[0]
         m = z[:, None, None] * np.eye(n)[None] - self.a[None]
         rhs = np.broadcast_to(self.b.reshape(1, n, 1), (z.size, n, 1))
@@ -685,7 +703,7 @@ def _json_float(x: float) -> float | str:
     return x if math.isfinite(x) else str(x)
 
 
-def loop_margins(open_loop: OpenLoop, sample_time: float, *, n_grid: int = 4000) -> LoopMargins:
+def loop_margins(open_loop: OpenLoop, sample_time: float, *, n_grid: int = 800) -> LoopMargins:
     """Margins of one broken loop: a dense grid of ``omega Ts`` in (0, pi], crossings refined with Brent's method.
 
     Parameters
@@ -832,20 +850,32 @@ class GateReport:
         return " ".join(parts)
 
 
+# Linearised about straight, level flight the plant splits into decoupled blocks (surge; heave-pitch-depth;
+# sway-yaw-heading): a loop's eigenvalues and margins depend only on the gains of the loops of its own block. So
+# the vertices are the product over the FAPID loops of one block, and the union over blocks (the other blocks at
+# their first vertex): 8 + 8 + 8 configurations for three FAPID loops instead of 8^3 = 512, with the same result.
+_BLOCKS = (("speed",), ("depth", "pitch"), ("heading",))
+
+
 def _fapid_vertices(ctl: np.ndarray, types: dict[str, int]) -> list[dict[str, Gains]]:
-    per_loop = []
-    for loop in LOOPS:
-        if types[loop] != CT_FAPID:
-            continue
-        row = ctl[_ROW[loop]]
-        axes = [
-            sorted({float(row[lo]), float(row[hi])})
-            for lo, hi in ((C_KP_LO, C_KP_HI), (C_KI_LO, C_KI_HI), (C_KD_LO, C_KD_HI))
-        ]
-        per_loop.append([(loop, v) for v in itertools.product(*axes)])
-    if not per_loop:
+    per_block = []
+    for block in _BLOCKS:
+        per_loop = []
+        for loop in block:
+            if types[loop] != CT_FAPID:
+                continue
+            row = ctl[_ROW[loop]]
+            axes = [
+                sorted({float(row[lo]), float(row[hi])})
+                for lo, hi in ((C_KP_LO, C_KP_HI), (C_KI_LO, C_KI_HI), (C_KD_LO, C_KD_HI))
+            ]
+            per_loop.append([(loop, v) for v in itertools.product(*axes)])
+        if per_loop:
+            per_block.append([dict(combo) for combo in itertools.product(*per_loop)])
+    if not per_block:
         return [{}]
-    return [dict(combo) for combo in itertools.product(*per_loop)]
+    first = {k: v for block in per_block for k, v in block[0].items()}
+    return [{**first, **vertex} for block in per_block for vertex in block]
 
 
 def _worst(margins: list[LoopMargins]) -> LoopMargins:

@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from auvtrack.experiments import ExperimentOutcome
 
-_COLORS = {"PID": "tab:blue", "FLC": "tab:green", "FAPID": "tab:red", "DFFL": "tab:purple"}
+_COLORS = {"PIDpaper": "tab:gray", "PID": "tab:blue", "FLC": "tab:green", "FAPID": "tab:red", "DFFL": "tab:purple"}
 _REF = dict(color="k", ls="--", lw=1.2, label="reference")
 
 
@@ -143,3 +143,30 @@ def plot_experiment(outcome: ExperimentOutcome) -> Figure:
     if kind in ("cross_track", "position", "heading"):
         return plot_horizontal(outcome)
     return plot_3d(outcome)
+
+
+def plot_pareto(outcomes: list[ExperimentOutcome]) -> Figure:
+    """RMSE against actuator use, per experiment (a controller that wins by using more actuator is not better).
+
+    One panel per experiment with draws: each controller's mean RMSE over the draws with its 95 % interval
+    (vertical bar) against its mean normalised effort (:func:`auvtrack.comparison.normalised_effort`: actuator use
+    as a fraction of the limits, averaged over time). Lower left is better on both counts.
+    """
+    shown = [o for o in outcomes if o.draws is not None]
+    n = max(len(shown), 1)
+    cols = min(n, 3)
+    rows = (n + cols - 1) // cols
+    fig = Figure(figsize=(4.2 * cols, 3.4 * rows), layout="constrained")
+    for k, o in enumerate(shown):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        unit = {"speed": "m/s", "heading": "rad"}.get(o.scenario.metric, "m")
+        for name, (mean, lo, hi) in o.draws.intervals.items():
+            effort = float(np.mean(o.draws.effort[name]))
+            ax.errorbar([effort], [mean], yerr=[[mean - lo], [hi - mean]], fmt="o", color=_color(name), capsize=3,
+                        label=name)  # fmt: skip
+        ax.set_title(f"{o.scenario.name} ({o.scenario.paper_section})", fontsize=10)
+        ax.set_xlabel("mean actuator use [fraction of limits]")
+        ax.set_ylabel(f"RMSE [{unit}]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    return fig

@@ -188,13 +188,16 @@ def scenario_runs(
     names = list(controllers) if controllers is not None else list(scenario.compare)
     reference = sample_references(scenario.reference, scenario.simulation)
     plant, nominal = scenario.vehicle.build(), scenario.vehicle.nominal()
-    if check_stability:
+    if check_stability and scenario.stability_gate == "require":
         from auvtrack.control.certification import require_stable
 
         cruise = float(np.max(np.abs(reference[:, 0]))) or 1.0
         for name in names:
             # the gains were designed for the nominal vehicle: that is what they must be stable for
-            require_stable(scenario.autopilot(name), nominal, speed=cruise, where=f"controllers.{name}")
+            require_stable(
+                scenario.autopilot(name), nominal, speed=cruise, where=f"controllers.{name}",
+                actuators=scenario.actuators, sample_time=scenario.simulation.sample_time,
+            )  # fmt: skip
     x0 = scenario.initial.vector()
     return [
         RunSpec(

@@ -202,6 +202,11 @@ class Scenario(Config):
     guidance: Guidance = Guidance()
     disturbance: Disturbance = Disturbance()
     controllers: dict[str, ControllerFamily] = Field(default_factory=dict)
+    stability_gate: Literal["require", "report"] = Field(
+        "require",
+        description="'require': refuse to run a controller the discrete-time gate finds unstable; 'report': run "
+        "it anyway (for scenarios that exist to show an instability, e.g. paper/depth_radian).",
+    )
 
     @field_validator("name")
     @classmethod

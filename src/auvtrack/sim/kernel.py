@@ -86,7 +86,8 @@ SIGNAL_UNITS = (
 A_SSE, A_IAE, A_EFFORT, A_SAT = 0, 4, 8, 11
 A_STEPS, A_DIVERGED, A_DIV_STEP, A_POS_SSE, A_POS_MAX, A_LAT_SSE = 14, 15, 16, 17, 18, 19
 A_XT_SSE, A_3D_SSE = 20, 21  # cross-track y - f(x), and (y - f(x))^2 + (z_ref - z)^2 (the paper's tracked errors)
-N_ACC = 22
+A_TV = 22  # total variation sum |tau_k - tau_{k-1}| of the applied tau_u, tau_q, tau_r (the tuning cost's effort term)
+N_ACC = 25
 
 # a state beyond these is treated as diverged (the run stops and is flagged)
 MAX_SPEED = 50.0  # m/s
@@ -161,6 +162,7 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
     wave_t0 = -1.0 if d[D_PHASE_REF] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
     for i in range(acc.shape[0]):
         acc[i] = 0.0
+    prev_u, prev_q, prev_r = act[0], plane_gain(a, s[5]) * act[1], act[2]
     for k in range(n_steps):
         t = k * ts
         r = ref[k]
@@ -221,6 +223,10 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
         acc[A_EFFORT + 0] += abs(tau_u) * ts
         acc[A_EFFORT + 1] += abs(tau_q) * ts
         acc[A_EFFORT + 2] += abs(tau_r) * ts
+        acc[A_TV + 0] += abs(tau_u - prev_u)
+        acc[A_TV + 1] += abs(tau_q - prev_q)
+        acc[A_TV + 2] += abs(tau_r - prev_r)
+        prev_u, prev_q, prev_r = tau_u, tau_q, tau_r
         if abs(achievable[0]) >= a[A_TAUU_MAX]:
             acc[A_SAT + 0] += 1.0
         if abs(achievable[1]) >= abs(plane_gain(a, s[5])) * a[A_DELTA_MAX] * (1.0 - 1e-12) and cmd_q != 0.0:

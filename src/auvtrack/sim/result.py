@@ -23,6 +23,7 @@ from auvtrack.sim.kernel import (
     A_SAT,
     A_SSE,
     A_STEPS,
+    A_TV,
     A_XT_SSE,
     LOOP_NAMES,
     SIGNAL_NAMES,
@@ -46,6 +47,7 @@ def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True)
     for i, name in enumerate(("tau_u", "tau_q", "tau_r")):
         out[f"effort_{name}"] = float(acc[A_EFFORT + i])
         out[f"saturated_{name}"] = float(acc[A_SAT + i] / n)
+        out[f"total_variation_{name}"] = float(acc[A_TV + i])
     nan = float("nan")
     out["rms_position_error"] = float(np.sqrt(acc[A_POS_SSE] / n)) if tracks_path else nan
     out["max_position_error"] = float(acc[A_POS_MAX]) if tracks_path else nan

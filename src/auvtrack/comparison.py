@@ -1,0 +1,226 @@
+"""Verdicts with uncertainty: each experiment over seeded draws of what the paper leaves to chance.
+
+A single run of an experiment decides nothing: the ranking of two controllers can hinge on the phase at which each
+meets a wave, or on exactly when a set-point steps. :func:`compare_over_draws` runs every compared controller on
+``n_draws`` seeded variations of a scenario (the same variations for every controller: paired, common random
+numbers) in ONE batch through the compiled kernel, and reports each controller's mean RMSE with its 95 % interval
+and, for every pair, the paired-bootstrap interval of the difference and a verdict.
+
+What is drawn (:func:`draw_overrides`), independently per draw:
+
+* the wave phase (surge phase uniform in [0, 360) deg, the sway phase keeps its offset from it), with the phase
+  referenced to the window entry, so each controller of a draw meets the same wave;
+* every break time of a ``steps`` or ``ramp`` reference profile after t = 0, shifted by ``U(-step_jitter,
+  step_jitter)`` seconds (default 2.5 s, the shift that flipped the first version's depth ranking);
+* the initial lateral offset ``y`` (``U(-offset, +offset)`` m around the scenario's value, default 1 m) and the
+  initial heading (``U(-2, 2)`` deg) when the scenario follows a path, and the initial depth (``U(0, 0.5)`` m
+  below the scenario's value) when it controls depth.
+
+Verdict of a pair (A, B), from the 95 % paired-bootstrap interval [lo, hi] of mean(RMSE_A - RMSE_B) and a
+practical margin ``delta = RELEVANCE * (mean RMSE_A + mean RMSE_B) / 2`` (1 %: differences smaller than that are
+of no interest to anyone choosing a controller, however many draws resolve them): "A better" if hi < -delta,
+"B better" if lo > delta, "equivalent" if -delta < lo and hi < delta, "not distinguishable" otherwise.
+The draws of the reported comparison use ``TEST_SEED``; tuning uses other draws (``auvtrack.tuning``), so no
+verdict is reported on the draws a controller was tuned on.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from auvtrack.campaign.report import bootstrap_paired_difference
+from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict, scenario_runs
+from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.runner import run_batch_specs
+
+TEST_SEED = 20251016  # draws of the reported comparison (tuning uses auvtrack.tuning.TUNE_SEED)
+N_DRAWS = 24
+STEP_JITTER = 2.5  # s
+OFFSET = 1.0  # m
+N_BOOT = 2000
+RELEVANCE = 0.01  # practical margin of a verdict, relative to the pair's mean RMSE
+
+# the kernel accumulator that holds each metric's RMSE (see auvtrack.sim.result.summarize_accumulators)
+SUMMARY_KEY = {
+    "speed": "rms_e_speed",
+    "depth": "rms_e_depth",
+    "heading": "rms_e_heading",
+    "cross_track": "rms_cross_track",
+    "position": "rms_position_error",
+    "tracking_3d": "rms_tracking_3d",
+}
+
+
+def _jitter_profile(profile: Mapping[str, Any], rng: np.random.Generator, jitter: float) -> dict[str, Any] | None:
+    if profile.get("kind") not in ("steps", "ramp") or len(profile.get("times", [])) < 2:
+        return None
+    times = list(profile["times"])
+    shifted = [times[0]] + [t + rng.uniform(-jitter, jitter) for t in times[1:]]
+    # keep them increasing (a jitter never reorders steps that are further apart than 2 jitters)
+    for i in range(1, len(shifted)):
+        shifted[i] = max(shifted[i], shifted[i - 1] + 1e-3)
+    return {**profile, "times": shifted}
+
+
+def draw_overrides(
+    scenario: Scenario, rng: np.random.Generator, *, step_jitter: float = STEP_JITTER, offset: float = OFFSET
+) -> dict[str, Any]:
+    """The overrides of one seeded draw of ``scenario`` (see module doc); deterministic given ``rng``'s state."""
+    data = scenario.model_dump(mode="json", exclude_none=True)
+    out: dict[str, Any] = {}
+    waves = scenario.disturbance.waves
+    phase = rng.uniform(0.0, 360.0)
+    if waves.enabled:
+        out["disturbance.waves.phase_u_deg"] = phase
+        out["disturbance.waves.phase_v_deg"] = phase + (waves.phase_v_deg - waves.phase_u_deg)
+    for name in ("speed", "depth", "heading_deg", "pitch_deg"):
+        prof = _jitter_profile(data["reference"][name], rng, step_jitter)
+        if prof is not None:
+            out[f"reference.{name}.times"] = prof["times"]
+    dy, dpsi, dz = rng.uniform(-offset, offset), rng.uniform(-2.0, 2.0), rng.uniform(0.0, 0.5)
+    if scenario.reference.path is not None:
+        out["initial.y"] = scenario.initial.y + dy
+        out["initial.psi_deg"] = scenario.initial.psi_deg + dpsi
+    if "depth" in scenario.loops:
+        out["initial.z"] = scenario.initial.z + dz
+    return out
+
+
+def draw_scenarios(scenario: Scenario, n_draws: int, seed: int, **kwargs: Any) -> list[Scenario]:
+    """``n_draws`` seeded variations of ``scenario``; draw i depends only on (seed, i)."""
+    base = scenario.model_dump(mode="json", exclude_none=True)
+    return [
+        scenario_from_dict(apply_overrides(base, draw_overrides(scenario, np.random.default_rng([seed, i]), **kwargs)))
+        for i in range(n_draws)
+    ]
+
+
+@dataclass(frozen=True)
+class PairVerdict:
+    """Paired comparison of controllers ``a`` and ``b`` over the draws (RMSE_a - RMSE_b)."""
+
+    a: str
+    b: str
+    mean_difference: float
+    ci95: tuple[float, float]
+    verdict: str  # "a better" etc. with the names filled in
+
+    @property
+    def significant(self) -> bool:
+        """One controller is better by more than the practical margin."""
+        return self.verdict.endswith("better")
+
+
+@dataclass
+class DrawComparison:
+    """RMSEs of every controller over the draws of one experiment, with intervals and pairwise verdicts."""
+
+    scenario: str
+    metric: str
+    seed: int
+    values: dict[str, np.ndarray]  # controller -> (n_draws,) RMSE
+    effort: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) normalised effort
+    intervals: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # mean, lo, hi
+    pairs: list[PairVerdict] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (see README, "JSON summary")."""
+
+        def f(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {
+            "n_draws": len(next(iter(self.values.values()))),
+            "seed": self.seed,
+            "controllers": {
+                k: {"mean": f(m), "ci95": [f(lo), f(hi)], "effort_mean": f(float(np.mean(self.effort[k])))}
+                for k, (m, lo, hi) in self.intervals.items()
+            },
+            "pairs": [
+                {
+                    "a": p.a,
+                    "b": p.b,
+                    "mean_difference": f(p.mean_difference),
+                    "ci95": [f(p.ci95[0]), f(p.ci95[1])],
+                    "verdict": p.verdict,
+                }
+                for p in self.pairs
+            ],
+        }
+
+
+def verdict(a: str, b: str, lo: float, hi: float, delta: float = 0.0) -> str:
+    """The verdict text for a 95 % interval [lo, hi] of mean(RMSE_a - RMSE_b) with practical margin ``delta``."""
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "not distinguishable (no finite pairs)"
+    if hi < -delta:
+        return f"{a} better"
+    if lo > delta:
+        return f"{b} better"
+    if -delta < lo and hi < delta:
+        return "equivalent"
+    return "not distinguishable"
+
+
+def normalised_effort(summary: Mapping[str, float], scenario: Scenario) -> float:
+    """Mean actuator use as a fraction of the limits: (int |tau_u|/tau_u_max + int |tau_r|/tau_r_max
+    + int |tau_q|/M_max) dt / duration, over the active actuators; 0 = idle, 1 = one actuator saturated always."""
+    a = scenario.actuators
+    limits = {"tau_u": a.tau_u_max, "tau_q": a.pitch_moment_limit(scenario.reference.speed.value or 1.0),
+              "tau_r": a.tau_r_max}  # fmt: skip
+    active = {"tau_u": "speed", "tau_q": "pitch", "tau_r": "heading"}
+    total = sum(summary[f"effort_{name}"] / limits[name] for name, loop in active.items() if loop in scenario.loops)
+    return float(total / max(summary["simulated_time"], 1e-12))
+
+
+def compare_over_draws(
+    scenario: Scenario,
+    controllers: Sequence[str] | None = None,
+    *,
+    n_draws: int = N_DRAWS,
+    seed: int = TEST_SEED,
+    n_boot: int = N_BOOT,
+    **draw_kwargs: Any,
+) -> DrawComparison:
+    """Run every controller on ``n_draws`` seeded draws of ``scenario`` in one batch; intervals and verdicts.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    controllers : sequence of str, optional
+        Default: the scenario's ``compare`` list.
+    n_draws : int
+        Number of draws (>= 2).
+    seed : int
+        Seed of the draws (draw i depends only on (seed, i)) and of the bootstrap.
+    n_boot : int
+        Bootstrap resamples.
+    """
+    if n_draws < 2:
+        raise ValueError("n_draws must be >= 2 for an interval")
+    names = list(controllers) if controllers is not None else list(scenario.compare)
+    draws = draw_scenarios(scenario, n_draws, seed, **draw_kwargs)
+    specs = [spec for sc in draws for spec in scenario_runs(sc, names, check_stability=False)]
+    results = run_batch_specs(specs, scenario.simulation, record=False)
+    key = SUMMARY_KEY[scenario.metric]
+    values = {n: np.empty(n_draws) for n in names}
+    effort = {n: np.empty(n_draws) for n in names}
+    for k, res in enumerate(results):
+        i, j = divmod(k, len(names))
+        values[names[j]][i] = math.nan if res.diverged else res.summary[key]
+        effort[names[j]][i] = normalised_effort(res.summary, draws[i])
+    out = DrawComparison(scenario=scenario.name, metric=scenario.metric, seed=seed, values=values, effort=effort)
+    zeros = np.zeros(n_draws)
+    for n in names:
+        out.intervals[n] = bootstrap_paired_difference(values[n], zeros, n_boot=n_boot, seed=seed)
+    for ia, a in enumerate(names):
+        for b in names[ia + 1 :]:
+            mean, lo, hi = bootstrap_paired_difference(values[a], values[b], n_boot=n_boot, seed=seed)
+            delta = RELEVANCE * 0.5 * (out.intervals[a][0] + out.intervals[b][0])
+            out.pairs.append(PairVerdict(a, b, mean, (lo, hi), verdict(a, b, lo, hi, delta)))
+    return out
