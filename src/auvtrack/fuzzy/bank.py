@@ -1,12 +1,10 @@
 """Compile FuzzySystems into a :class:`~auvtrack.fuzzy.compiled.FuzzyBank` and measure the lookup-table error.
 
 The bank is the only thing the closed-loop kernel sees. ``compile_bank`` packs S systems (padding terms to
-``MAX_TERMS``), samples the output membership functions on each system's uniform output grid and records each
-output term's non-zero index range (``out_support``), then fills the lookup ``tables`` by *exact* evaluation
-of
-the bank itself on a uniform ``table_size x table_size`` grid over each system's input universes. The table
-path
-(bilinear interpolation) is therefore exact at the table nodes; :func:`table_error` measures it in between.
+``MAX_TERMS``), samples the output membership functions on each system's uniform output grid and records each output
+term's non-zero index range (``out_support``), then fills the lookup ``tables`` by *exact* evaluation of the bank itself
+on a uniform ``table_size x table_size`` grid over each system's input universes. The table path (bilinear
+interpolation) is therefore exact at the table nodes; :func:`table_error` measures it in between.
 """
 
 from __future__ import annotations
@@ -31,10 +29,9 @@ if TYPE_CHECKING:
 
 __all__ = ["DEFAULT_TABLE_SIZE", "compile_bank", "table_error"]
 
-#: Default lookup-table size per input (nodes). 121 = 6 * 20 + 1 puts a node on every term centre of the
-#: default
-#: seven-term universes (the kinks of the triangles); measured max error (fraction of the output range) of the
-#: Table-1 systems: dKp 0.49 %, dKi 0.49 %, dKd 2.8 % (101 nodes: 0.96 %, 1.1 %, 3.3 %).
+#: Default lookup-table size per input (nodes). 121 = 6 * 20 + 1 puts a node on every term centre of the default
+#: seven-term universes (the kinks of the triangles); measured max error (fraction of the output range) of the Table-1
+#: systems: dKp 0.49 %, dKi 0.49 %, dKd 2.8 % (101 nodes: 0.96 %, 1.1 %, 3.3 %).
 DEFAULT_TABLE_SIZE = 121
 
 _DEFUZZ_CODES = {"centroid": DEFUZZ_CENTROID, "height": DEFUZZ_HEIGHT}
@@ -100,9 +97,8 @@ def compile_bank(systems: Sequence[FuzzySystem], table_size: int = DEFAULT_TABLE
         The systems, in bank order (system ``s`` of the bank is ``systems[s]``). They must share one output
         ``resolution`` (the bank's output grids are one (S, G) array).
     table_size : int
-        Nodes per input of the lookup tables (>= 2): ``tables`` has shape (S, table_size, table_size), the
-        exact
-        output on the uniform grid over each system's input universes.
+        Nodes per input of the lookup tables (>= 2): ``tables`` has shape (S, table_size, table_size), the exact output
+        on the uniform grid over each system's input universes.
 
     Returns
     -------
@@ -143,8 +139,7 @@ def table_error(
     Returns
     -------
     dict
-        ``max_abs`` (output units), ``max_rel`` (fraction of the output universe width), ``rms`` (output
-        units),
+        ``max_abs`` (output units), ``max_rel`` (fraction of the output universe width), ``rms`` (output units),
         ``argmax`` ((e, ec) of the largest error), ``n_probe`` (points used), ``table_size``.
     """
     bank = compile_bank([system], table_size)

@@ -124,10 +124,8 @@ def _clamp(x, lo, hi):
 def _eval_exact_core(bank, s, e, ec, work):
     """Exact output of system ``s`` at (e, ec), with ``work`` (float64, >= 3 * MAX_TERMS + G) as scratch.
 
-    Rule strengths ``<= FIRING_EPS`` are treated as zero (only Gaussian tails reach them). Centroid: the
-    aggregate is built only over the union of the fired terms' supports (``out_support``), in the scratch,
-    with
-    no allocation.
+    Rule strengths ``<= FIRING_EPS`` are treated as zero (only Gaussian tails reach them). Centroid: the aggregate is
+    built only over the union of the fired terms' supports (``out_support``), in the scratch, with no allocation.
     """
     in_mf, n_terms, rules = bank.in_mf, bank.n_terms, bank.rules
     e = _clamp(e, bank.in_range[s, 0, 0], bank.in_range[s, 0, 1])

@@ -68,13 +68,10 @@ class MembershipFunction:
     Subclasses are frozen dataclasses with float fields. Common interface:
 
     * ``mf(x)`` -> membership degree(s) in [0, 1], same shape as ``x`` (float64);
-    * ``code`` (int) and ``params`` (tuple of 4 floats): the packing ``[code, *params]`` read by the compiled
-    code;
+    * ``code`` (int) and ``params`` (tuple of 4 floats): the packing ``[code, *params]`` read by the compiled code;
     * ``peak`` (float): representative value (used by the height defuzzifier and for plots);
-    * ``support`` (tuple lo, hi): the closed interval outside which the value is 0 (``-inf``/``inf`` if
-    unbounded);
-    * ``alpha_cut(t)`` -> (lo, hi): the interval where the value is ``>= t`` (0 < t <= 1), for coverage
-    checks.
+    * ``support`` (tuple lo, hi): the closed interval outside which the value is 0 (``-inf``/``inf`` if unbounded);
+    * ``alpha_cut(t)`` -> (lo, hi): the interval where the value is ``>= t`` (0 < t <= 1), for coverage checks.
     """
 
     code: ClassVar[int]

@@ -1,37 +1,30 @@
 """Two-input, one-output Mamdani fuzzy systems with rules as data.
 
-Inference (the paper's Sections 3.2-3.3): the firing strength of rule (e is A_i and ec is B_j -> out is C_k)
-is
-``w = min(mu_Ai(e), mu_Bj(ec))``; implication clips C_k at ``w`` (min); aggregation is the max over rules; the
-crisp output is
+Inference (the paper's Sections 3.2-3.3): the firing strength of rule (e is A_i and ec is B_j -> out is C_k) is
+``w = min(mu_Ai(e), mu_Bj(ec))``; implication clips C_k at ``w`` (min); aggregation is the max over rules; the crisp
+output is
 
-* ``"centroid"``: ``U = int x mu(x) dx / int mu(x) dx`` over the output universe, computed with the
-trapezoidal
-  rule on a uniform grid of ``resolution`` points (spacing ``h``). Error bound: with ``g(x) = (x - U) mu(x)``,
-  the trapezoidal error of ``int g`` is at most ``h^2 / 8 * TV(g')`` (Peano kernel of the trapezoidal rule,
-  ``g'``
-  of bounded variation; each kink of the piecewise-linear aggregate contributes its slope jump), so
-  ``|U_h - U| <= h^2 TV(g') / (8 int_h mu)``: second order in ``h``. Measured for the Table-1 systems over
-  4000
-  random inputs against a 20001-point reference: max error 7.1e-4 (1.2e-4 of the output range) at the default
+* ``"centroid"``: ``U = int x mu(x) dx / int mu(x) dx`` over the output universe, computed with the trapezoidal rule on
+  a uniform grid of ``resolution`` points (spacing ``h``). Error bound: with ``g(x) = (x - U) mu(x)``, the trapezoidal
+  error of ``int g`` is at most ``h^2 / 8 * TV(g')`` (Peano kernel of the trapezoidal rule, ``g'`` of bounded variation;
+  each kink of the piecewise-linear aggregate contributes its slope jump), so
+  ``|U_h - U| <= h^2 TV(g') / (8 int_h mu)``: second order in ``h``. Measured for the Table-1 systems over 4000 random
+  inputs against a 20001-point reference: max error 7.1e-4 (1.2e-4 of the output range) at the default
   ``resolution = 201`` (h = 0.03), 3.1e-3 at 101, 1.8e-4 at 401: about 4x smaller per halving of ``h``
   (``tests/test_fuzzy.py::test_centroid_grid_error_bound_and_order``);
-* ``"height"``: ``U = sum_r w_r c_r / sum_r w_r`` over the fired rules, ``c_r`` the peak of the rule's
-consequent
-  term: the weighted-average form of the paper's Section 3.4 gain formula.
+* ``"height"``: ``U = sum_r w_r c_r / sum_r w_r`` over the fired rules, ``c_r`` the peak of the rule's consequent term:
+  the weighted-average form of the paper's Section 3.4 gain formula.
 
 Inputs outside a universe are clamped to its edges. Every evaluation goes through the compiled bank functions
 (:mod:`auvtrack.fuzzy.compiled`): a :class:`FuzzySystem` builds a one-system bank once and calls them, so the
 inference exists once, shared with the closed-loop kernel.
 
-Coverage: a rule base that leaves part of the input box with no rule firing (strength below ``min_firing``) is
-rejected when the system is built. The check is exact, not sampled: every membership function here is
-unimodal,
-so the set where rule (i, j) fires with strength ``>= t`` is the rectangle ``cut_t(A_i) x cut_t(B_j)`` of the
-two
-alpha-cut intervals; the union of the rectangles covers the box iff it contains every point of the grid formed
-by all rectangle edges, the universe edges and the midpoints between consecutive edges (each open cell of that
-grid lies entirely inside or outside each rectangle).
+Coverage: a rule base that leaves part of the input box with no rule firing (strength below ``min_firing``) is rejected
+when the system is built. The check is exact, not sampled: every membership function here is unimodal, so the set where
+rule (i, j) fires with strength ``>= t`` is the rectangle ``cut_t(A_i) x cut_t(B_j)`` of the two alpha-cut intervals;
+the union of the rectangles covers the box iff it contains every point of the grid formed by all rectangle edges, the
+universe edges and the midpoints between consecutive edges (each open cell of that grid lies entirely inside or outside
+each rectangle).
 """
 
 from __future__ import annotations
@@ -78,25 +71,22 @@ class FuzzySystem:
         The rule base as a list of triples of term names. Give exactly one of ``rules`` and ``table``.
     table : sequence of rows, optional
         The rule base as a table: row i for e-term i, column j for ec-term j (in term order); each row a
-        whitespace-separated string (``"PB PB PM PM PS Z Z"``) or a sequence of names; ``None``/``"-"`` for
-        no rule.
+        whitespace-separated string (``"PB PB PM PM PS Z Z"``) or a sequence of names; ``None``/``"-"`` for no rule.
     defuzzifier : {"centroid", "height"}
         See the module doc.
     resolution : int
         Points of the uniform output grid (>= 3), used by the centroid (and by ``plot``/``firing`` displays).
     min_firing : float
-        Coverage threshold in (0, 1]: the constructor raises ConfigError if some input point fires no rule
-        with
-        at least this strength.
+        Coverage threshold in (0, 1]: the constructor raises ConfigError if some input point fires no rule with at least
+        this strength.
     name : str
         Display name (e.g. ``"dKp"``).
 
     Raises
     ------
     ConfigError
-        Unknown term names, duplicate or conflicting rules, a table of the wrong shape, an uncovered input
-        region
-        (the message names it), an unknown defuzzifier or a bad resolution.
+        Unknown term names, duplicate or conflicting rules, a table of the wrong shape, an uncovered input region (the
+        message names it), an unknown defuzzifier or a bad resolution.
     """
 
     def __init__(
@@ -328,8 +318,7 @@ class FuzzySystem:
         Returns
         -------
         float or ndarray
-            Output in the output variable's units; a float if both inputs are scalars, otherwise an array of
-            the
+            Output in the output variable's units; a float if both inputs are scalars, otherwise an array of the
             broadcast shape.
         """
         ea, ca = np.broadcast_arrays(np.asarray(e, dtype=np.float64), np.asarray(ec, dtype=np.float64))

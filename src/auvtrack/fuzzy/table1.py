@@ -3,9 +3,8 @@
 Table 1 of Fan et al. (2025): consequents of dKp, dKi, dKd over E (rows, NB..PB) x EC (columns, NB..PB).
 
 Standard FLC (:func:`standard_flc`): the MacVicar-Whelan "PD-like" table, consequent index
-``k = clamp(i + j - 3, 0, 6)`` for e-term i and ec-term j (indices 0..6 = NB..PB), i.e. the output term
-follows
-the sign and size of ``e + ec`` along the anti-diagonals and saturates at NB / PB:
+``k = clamp(i + j - 3, 0, 6)`` for e-term i and ec-term j (indices 0..6 = NB..PB), i.e. the output term follows the sign
+and size of ``e + ec`` along the anti-diagonals and saturates at NB / PB:
 
 ======  ====  ====  ====  ====  ====  ====  ====
 E \\ EC  NB    NM    NS    Z     PS    PM    PB
@@ -76,9 +75,8 @@ def table1(
 ) -> tuple[FuzzySystem, FuzzySystem, FuzzySystem]:
     """The three Table-1 systems (dKp, dKi, dKd) of the paper.
 
-    Inputs e, ec and each output are :func:`~auvtrack.fuzzy.variable.seven_terms` variables (Gaussian ends,
-    triangles inside, evenly spaced centres) on the given universes; min AND, min implication, max
-    aggregation.
+    Inputs e, ec and each output are :func:`~auvtrack.fuzzy.variable.seven_terms` variables (Gaussian ends, triangles
+    inside, evenly spaced centres) on the given universes; min AND, min implication, max aggregation.
 
     Parameters
     ----------
@@ -123,12 +121,9 @@ def standard_flc(
 ) -> FuzzySystem:
     """The standard direct Mamdani FLC: e, ec -> normalised command ``u`` (MacVicar-Whelan table).
 
-    Rule (e-term i, ec-term j) -> output term ``clamp(i + j - 3, 0, 6)`` (0..6 = NB..PB): the command grows
-    with
-    ``e + ec`` along the anti-diagonals and saturates at NB/PB (table in the module doc). Same membership
-    types
-    and inference as :func:`table1`; the table is odd, so with the symmetric default universes
-    ``f(-e, -ec) = -f(e, ec)``.
+    Rule (e-term i, ec-term j) -> output term ``clamp(i + j - 3, 0, 6)`` (0..6 = NB..PB): the command grows with
+    ``e + ec`` along the anti-diagonals and saturates at NB/PB (table in the module doc). Same membership types and
+    inference as :func:`table1`; the table is odd, so with the symmetric default universes ``f(-e, -ec) = -f(e, ec)``.
 
     Parameters
     ----------

@@ -1,10 +1,8 @@
 """Linguistic variables: a universe and an ordered set of named terms.
 
-The paper (Section 3.1) uses seven terms NB, NM, NS, Z, PS, PM, PB with Gaussian membership functions at the
-two
-ends of each universe and triangles inside; it does not print their parameters. :func:`seven_terms` builds
-that
-shape with documented, configurable defaults.
+The paper (Section 3.1) uses seven terms NB, NM, NS, Z, PS, PM, PB with Gaussian membership functions at the two ends of
+each universe and triangles inside; it does not print their parameters. :func:`seven_terms` builds that shape with
+documented, configurable defaults.
 """
 
 from __future__ import annotations
@@ -24,9 +22,8 @@ __all__ = ["SEVEN_TERM_NAMES", "LinguisticVariable", "seven_terms"]
 
 SEVEN_TERM_NAMES: tuple[str, ...] = ("NB", "NM", "NS", "Z", "PS", "PM", "PB")
 
-#: sigma / spacing of the end Gaussians of :func:`seven_terms`: the half maximum sits at the midpoint between
-#: the end centre and its neighbour, so neighbouring terms cross at degree 0.5 everywhere, as the triangles
-#: do.
+#: sigma / spacing of the end Gaussians of :func:`seven_terms`: the half maximum sits at the midpoint between the end
+#: centre and its neighbour, so neighbouring terms cross at degree 0.5 everywhere, as the triangles do.
 END_SIGMA_FACTOR = 1.0 / (2.0 * math.sqrt(2.0 * math.log(2.0)))
 
 
@@ -39,9 +36,8 @@ class LinguisticVariable:
     name : str
         Variable name (``"e"``, ``"ec"``, ``"dKp"``, ...).
     universe : tuple of float (lo, hi)
-        Universe of discourse, ``lo < hi``, in the variable's units (normalised units for the paper's
-        systems).
-        Inputs outside it are clamped to its edges by the inference.
+        Universe of discourse, ``lo < hi``, in the variable's units (normalised units for the paper's systems). Inputs
+        outside it are clamped to its edges by the inference.
     terms : mapping of str to MembershipFunction
         Term name -> membership function, in order (the order defines term indices 0..n-1, e.g. NB..PB).
         At most ``MAX_TERMS`` (9) terms.
@@ -145,11 +141,10 @@ def seven_terms(
     * centres evenly spaced over the universe, spacing ``h = (hi - lo) / 6``: for (-3, 3) the integers -3..3;
     * inner terms NM..PM: triangles with feet at the neighbouring centres, ``Triangle(c[k-1], c[k], c[k+1])``,
       so the inner terms form a partition of unity and neighbours cross at degree 0.5;
-    * end terms NB, PB: Gaussians centred on the universe edges with ``sigma = h / (2 sqrt(2 ln 2)) ~= 0.4247
-    h``:
-      full width at half maximum equal to one spacing, so NB and NM also cross at 0.5 at the midpoint
-      (the same crossing as between triangles), and the Gaussian is smooth at the edge (the paper's reason for
-      Gaussians there). At the neighbouring centre the end Gaussian is down to 1/16.
+    * end terms NB, PB: Gaussians centred on the universe edges with ``sigma = h / (2 sqrt(2 ln 2)) ~= 0.4247 h``: full
+      width at half maximum equal to one spacing, so NB and NM also cross at 0.5 at the midpoint (the same crossing as
+      between triangles), and the Gaussian is smooth at the edge (the paper's reason for Gaussians there). At the
+      neighbouring centre the end Gaussian is down to 1/16.
 
     Parameters
     ----------
@@ -158,8 +153,7 @@ def seven_terms(
     universe : tuple of float (lo, hi)
         Universe of discourse (normalised units by default).
     centres : sequence of 7 floats, optional
-        Term centres (peaks), strictly increasing; default evenly spaced, ``centres[0] = lo``, ``centres[6] =
-        hi``.
+        Term centres (peaks), strictly increasing; default evenly spaced, ``centres[0] = lo``, ``centres[6] = hi``.
     widths : sequence of 7 floats, optional
         Per term: for the two end Gaussians their sigma; for the inner triangles the half-widths
         ``(left, right)`` are taken from the neighbouring centres unless a width is given, in which case the

@@ -1,7 +1,6 @@
 """Figures of fuzzy systems: membership functions (the paper's Figure 3) and control surfaces.
 
-Both functions return a :class:`matplotlib.figure.Figure` built without pyplot (no global state, safe on the
-Agg
+Both functions return a :class:`matplotlib.figure.Figure` built without pyplot (no global state, safe on the Agg
 backend) and never call ``show()``; save with ``fig.savefig(path)``.
 """
 
