@@ -82,6 +82,7 @@ class MembershipFunction:
 
     @property
     def params(self) -> tuple[float, float, float, float]:
+        """The four packed parameters read by the compiled code (fields in order, zero-padded)."""
         vals = [float(getattr(self, f.name)) for f in fields(self)]  # type: ignore[arg-type]
         return tuple(vals + [0.0] * (4 - len(vals)))  # type: ignore[return-value]
 
@@ -141,13 +142,16 @@ class Triangle(MembershipFunction):
 
     @property
     def peak(self) -> float:
+        """Representative value (used by the height defuzzifier and for plots)."""
         return float(self.b)
 
     @property
     def support(self) -> tuple[float, float]:
+        """Closed interval (lo, hi) outside which the membership is 0."""
         return float(self.a), float(self.c)
 
     def alpha_cut(self, t: float) -> tuple[float, float]:
+        """Interval (lo, hi) where the membership is ``>= t`` (0 < t <= 1)."""
         return self.a + t * (self.b - self.a), self.c - t * (self.c - self.b)
 
 
@@ -179,16 +183,20 @@ class Gaussian(MembershipFunction):
 
     @property
     def peak(self) -> float:
+        """Representative value (used by the height defuzzifier and for plots)."""
         return float(self.c)
 
     @property
     def support(self) -> tuple[float, float]:
+        """Closed interval (lo, hi) outside which the membership is 0."""
         return -math.inf, math.inf
 
     def breakpoints(self) -> tuple[float, ...]:
+        """Abscissae where the function changes formula (the centre)."""
         return (float(self.c),)
 
     def alpha_cut(self, t: float) -> tuple[float, float]:
+        """Interval (lo, hi) where the membership is ``>= t`` (0 < t <= 1)."""
         r = self.sigma * math.sqrt(-2.0 * math.log(t))
         return self.c - r, self.c + r
 
@@ -228,13 +236,16 @@ class Trapezoid(MembershipFunction):
 
     @property
     def peak(self) -> float:
+        """Representative value (used by the height defuzzifier and for plots)."""
         return 0.5 * (float(self.b) + float(self.c))
 
     @property
     def support(self) -> tuple[float, float]:
+        """Closed interval (lo, hi) outside which the membership is 0."""
         return float(self.a), float(self.d)
 
     def alpha_cut(self, t: float) -> tuple[float, float]:
+        """Interval (lo, hi) where the membership is ``>= t`` (0 < t <= 1)."""
         return self.a + t * (self.b - self.a), self.d - t * (self.d - self.c)
 
 
@@ -259,13 +270,16 @@ class _Shoulder(MembershipFunction):
 
     @property
     def peak(self) -> float:
+        """Representative value (used by the height defuzzifier and for plots)."""
         return float(self.b if self.rising else self.a)
 
     @property
     def support(self) -> tuple[float, float]:
+        """Closed interval (lo, hi) outside which the membership is 0."""
         return (float(self.a), math.inf) if self.rising else (-math.inf, float(self.b))
 
     def alpha_cut(self, t: float) -> tuple[float, float]:
+        """Interval (lo, hi) where the membership is ``>= t`` (0 < t <= 1)."""
         if self.rising:
             return self.a + t * (self.b - self.a), math.inf
         return -math.inf, self.b - t * (self.b - self.a)

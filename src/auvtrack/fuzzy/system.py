@@ -215,6 +215,7 @@ class FuzzySystem:
     # -------------------------------------------------------------------------------------------
     @property
     def name(self) -> str:
+        """Display name (e.g. ``"dKp"``)."""
         return self._name
 
     @property
@@ -224,6 +225,7 @@ class FuzzySystem:
 
     @property
     def output(self) -> LinguisticVariable:
+        """Output variable."""
         return self._out
 
     @property
@@ -238,14 +240,17 @@ class FuzzySystem:
 
     @property
     def defuzzifier(self) -> str:
+        """Defuzzifier, ``"centroid"`` or ``"height"``."""
         return self._defuzz
 
     @property
     def resolution(self) -> int:
+        """Points of the uniform output grid used by the centroid."""
         return self._resolution
 
     @property
     def min_firing(self) -> float:
+        """Coverage threshold in (0, 1] checked when the system was built."""
         return self._min_firing
 
     @property
