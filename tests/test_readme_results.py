@@ -3,6 +3,7 @@
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from auvtrack.experiments import run_experiment
@@ -10,6 +11,10 @@ from auvtrack.experiments import run_experiment
 README = Path(__file__).resolve().parents[1] / "README.md"
 NAMES = {"speed": "speed", "depth": "depth", "horizontal": "horizontal", "comprehensive": "comprehensive",
          "added mass x1.2": "added_mass", "waves": "waves"}  # fmt: skip
+
+
+def _number(cell: str) -> float | None:
+    return None if cell.strip() == "-" else float(cell)
 
 
 def _rows():
@@ -20,20 +25,25 @@ def _rows():
         cells = [c.strip() for c in line.strip("|").split("|")]
         if cells[0]:
             experiment = NAMES[re.sub(r" \(.*$", "", cells[0])]
-        rows.append((experiment, cells[1], float(cells[2]), float(cells[3]), float(cells[4])))
+        mean, lo, hi = (float(x) for x in re.findall(r"[-+0-9.e]+", cells[3]))
+        rows.append((experiment, cells[1], float(cells[2]), (mean, lo, hi), _number(cells[4]), _number(cells[5])))
     return rows
 
 
 @pytest.mark.parametrize("experiment", sorted(set(NAMES.values())))
 def test_readme_table_matches_a_fresh_run(experiment):
     rows = [r for r in _rows() if r[0] == experiment]
-    outcome = run_experiment(f"paper/{experiment}")
+    outcome = run_experiment(f"paper/{experiment}")  # the same draws (seeded) as `auvtrack reproduce`
     assert [r[1] for r in rows] == list(outcome.table)
-    for _, controller, rmse, nrmse, paper in rows:
+    for _, controller, rmse, interval, nrmse, paper in rows:
         measured = outcome.table[controller]
         assert rmse == pytest.approx(measured["rmse"], rel=2e-3), controller
-        assert nrmse == pytest.approx(measured["nrmse"], abs=6e-4), controller
-        assert paper == outcome.scenario.paper_nrmse[controller]
+        np.testing.assert_allclose(interval, outcome.draws.intervals[controller], rtol=2e-3, err_msg=controller)
+        if nrmse is None:
+            assert "nrmse" not in measured, controller  # PIDpaper is shown beside the paper's three
+        else:
+            assert nrmse == pytest.approx(measured["nrmse"], abs=6e-4), controller
+        assert paper == outcome.scenario.paper_nrmse.get(controller), controller
 
 
 def test_readme_python_example_runs(tmp_path, monkeypatch):
@@ -43,4 +53,4 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     exec(compile(block, "README.md", "exec"), namespace)  # the example as a user would paste it
     assert (tmp_path / "depth_fapid.parquet").is_file()
     assert namespace["xdot"].shape == (10,) and namespace["A"].shape == (10, 10)
-    assert len(namespace["runs"]) == 3
+    assert len(namespace["runs"]) == 4  # PIDpaper, PID, DFFL, FAPID

@@ -113,7 +113,7 @@ def _results_table(outcomes):
                 name,
                 f"{row['rmse']:.4g} {unit}",
                 _interval_text(o, name),
-                f"{row['nrmse']:.3f}" if row.get("nrmse") == row.get("nrmse") else "-",
+                f"{row['nrmse']:.3f}" if row.get("nrmse") is not None and row["nrmse"] == row["nrmse"] else "-",
                 f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
                 f"{tau:.2f} ({'eff' if tau_key == 'tau_effective' else 'tau63'})" if tau is not None else "-",
                 f"{paper_tau:.2f}" if paper_tau is not None else "-",
@@ -235,9 +235,15 @@ def run(
     sets: Annotated[list[str] | None, typer.Option("--set", help="Override, e.g. simulation.duration=50.")] = None,
     fmt: Annotated[str, typer.Option("--format", help="parquet or csv.")] = "parquet",
     figure: Annotated[bool, typer.Option("--figure/--no-figure")] = True,
+    draws: Annotated[
+        int, typer.Option("--draws", help="Seeded draws for intervals and verdicts (0: the nominal run only).")
+    ] = 12,
 ) -> None:
     """Run any scenario file and write its time series, metrics and figure."""
     from auvtrack.scenarios.loader import load_scenario
+
+    if draws == 1 or draws < 0:
+        _fail(f"--draws: must be 0 or >= 2 (got {draws})")
 
     if fmt not in ("parquet", "csv"):
         _fail(f"--format: must be parquet or csv (got {fmt!r})")
@@ -255,7 +261,7 @@ def run(
     # every output path is checked to stay inside --out before anything is simulated or written
     _run_targets(sc.name, controller or sc.compare, out, fmt)
     summary_file, figure_file = output_path(out, f"{sc.name}_summary.json"), output_path(out, f"{sc.name}.png")
-    outcome = run_experiment(sc, list(controller) if controller else None)
+    outcome = run_experiment(sc, list(controller) if controller else None, n_draws=draws)
     written = _write_runs(outcome, out, fmt)
     summary = experiment_summary(outcome)
     atomic_write_text(summary_file, json.dumps(summary, indent=2))
@@ -265,6 +271,8 @@ def run(
         written.append(_save_figure(plot_experiment(outcome), figure_file))
     console = _console()
     console.print(_results_table([outcome]))
+    if outcome.draws is not None and outcome.draws.pairs:
+        console.print(_verdict_table([outcome]))
     for p in written:
         console.print(f"wrote {p}")
 

@@ -33,10 +33,10 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.campaign.report import bootstrap_paired_difference
 from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict, scenario_runs
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.runner import run_batch_specs
+from auvtrack.stats import bootstrap_paired_difference
 
 TEST_SEED = 20251016  # draws of the reported comparison (tuning uses auvtrack.tuning.TUNE_SEED)
 N_DRAWS = 24

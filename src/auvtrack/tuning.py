@@ -22,8 +22,9 @@ is, the same for every family and loop:
   peak ``Ms <= MS_MAX`` on every loop. Inadmissible candidates are not simulated and do not count; CMA-ES ranks
   them by their distance from the gate (:func:`gate_violation`).
 * **Budget**: ``N_ADMISSIBLE`` admissible candidates per family and loop (at most ``MAX_PROPOSALS`` proposals),
-  proposed by CMA-ES (the ``cma`` package, seeded, in the unit cube of the parameters: log-uniform ranges for
-  gains and scalings, uniform fractions of K0 for the FAPID gain increments).
+  proposed by CMA-ES (the ``cma`` package, seeded, population ``POPSIZE``, initial step 0.25, in the unit cube of
+  the parameters: log-uniform ranges for gains and scalings, uniform fractions of K0 for the FAPID gain
+  increments), started from :func:`start_point`.
 * **Order**: the PID baseline is retuned first (each loop with the other loops at the paper's gains); FLC and
   FAPID are then tuned with the other loops at the tuned PID, and FAPID's base gains K0 are the tuned PID's
   (Section 3: the fuzzy layer improves an existing PID). The paper's printed gains stay available as the family
@@ -121,6 +122,14 @@ def candidate_spec(family: str, loop: str, base: LoopSpec, dims: Sequence[Dim], 
         type="FAPID", kp=base.kp, ki=base.ki, kd=base.kd, ke=v["ke"], kec=v["kec"],
         dkp=v["frac_kp"] * base.kp, dki=v["frac_ki"] * base.ki, dkd=v["frac_kd"] * kd_scale, gain_bounds=floor,
     )  # fmt: skip
+
+
+def start_point(dims: Sequence[Dim]) -> list[float]:
+    """CMA-ES's initial mean in the unit cube: the centre (for PID: the paper's gains), except FAPID's gain
+    increments, which start at zero: the PID the fuzzy layer improves. Started at the centre (dK = K0) the search
+    lost 1,920 of 1,920 heading proposals to the gate: the tuned PID sits near Ms = 2, so only a small box around it
+    is admissible."""
+    return [0.0 if d.name.startswith("frac_") else 0.5 for d in dims]
 
 
 @dataclass(frozen=True)
@@ -234,7 +243,7 @@ def tune_loop(
     base = others.get(loop, getattr(paper, loop)) if family == "FAPID" else getattr(paper, loop)
     dims = search_space(family, loop, base)
     es = cma.CMAEvolutionStrategy(
-        [0.5] * len(dims), 0.25, {"bounds": [0.0, 1.0], "popsize": POPSIZE, "seed": seed, "verbose": -9}
+        start_point(dims), 0.25, {"bounds": [0.0, 1.0], "popsize": POPSIZE, "seed": seed, "verbose": -9}
     )
     best_spec, best_cost, n_eval, n_rejected, n_prop = None, math.inf, 0, 0, 0
     while n_eval < n_admissible and n_prop < MAX_PROPOSALS:
