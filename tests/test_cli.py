@@ -67,11 +67,19 @@ def test_reproduce_json_summary_matches_its_schema(cli, tmp_path):
         assert exp["paper"] == sc.paper_nrmse and all(isinstance(v, float) for v in exp["paper"].values())
         for name, row in exp["controllers"].items():
             assert isinstance(row["rmse"], float) and row["rmse"] > 0, name
-            assert isinstance(row["nrmse"], float) and 0 < row["nrmse"] < 1, name
+            if name == "PIDpaper":  # reported beside the paper's three, outside their normalisation
+                assert row["nrmse"] is None
+            else:
+                assert isinstance(row["nrmse"], float) and 0 < row["nrmse"] < 1, name
             assert row["tau63"] is None or isinstance(row["tau63"], float)
             assert isinstance(row["tau63"], float) and row["tau63"] > 0  # both are step experiments
             assert row["diverged"] is False
-        assert math.fsum(r["nrmse"] for r in exp["controllers"].values()) == pytest.approx(1.0, abs=1e-12)
+        three = [r["nrmse"] for n, r in exp["controllers"].items() if n != "PIDpaper"]
+        assert math.fsum(three) == pytest.approx(1.0, abs=1e-12)
+        # intervals over the seeded draws, and a verdict for every pair
+        draws = exp["draws"]
+        assert set(draws["controllers"]) == set(sc.compare) and len(draws["pairs"]) == 6
+        assert all(p["verdict"] for p in draws["pairs"])
         # the RMSE is that of the run written beside it, recomputed from the file
         channel = {"speed": ("u_ref", "u"), "depth": ("z_ref", "z")}[exp["name"]]
         for name, row in exp["controllers"].items():
@@ -87,7 +95,8 @@ def test_reproduce_only_runs_what_it_names(cli, tmp_path):
     code, _, err = cli("reproduce", "--only", "horizontal", "--out", out, "--no-figures")
     assert code == 0, err
     assert _files(out) == ["runs/horizontal_FAPID.parquet", "runs/horizontal_FLC.parquet",
-                           "runs/horizontal_PID.parquet", "summary.json"]  # fmt: skip
+                           "runs/horizontal_PID.parquet", "runs/horizontal_PIDpaper.parquet",
+                           "summary.json"]  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
     assert [e["name"] for e in summary["experiments"]] == ["horizontal"]
     assert _files(cli.cwd) == []
@@ -128,11 +137,11 @@ def test_run_a_users_copy_of_a_shipped_scenario(cli, tmp_path):
     code, _stdout, err = cli("run", src, "--out", out)
     assert code == 0, err
     assert _files(out) == ["mine.png", "mine_FAPID.parquet", "mine_FLC.parquet", "mine_PID.parquet",
-                           "mine_summary.json"]  # fmt: skip
+                           "mine_PIDpaper.parquet", "mine_summary.json"]  # fmt: skip
     df = pd.read_parquet(out / "mine_PID.parquet")
-    assert len(df) == 800 and df["t"].iloc[-1] == pytest.approx(39.95)  # 40 s at 20 Hz: the changed value
+    assert len(df) == 4000 and df["t"].iloc[-1] == pytest.approx(39.99)  # 40 s at 100 Hz: the changed value
     summary = json.loads((out / "mine_summary.json").read_text())
-    assert summary["name"] == "mine" and list(summary["controllers"]) == ["PID", "FLC", "FAPID"]
+    assert summary["name"] == "mine" and list(summary["controllers"]) == ["PIDpaper", "PID", "FLC", "FAPID"]
     assert (out / "mine.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert _files(cli.cwd) == []
 
@@ -145,7 +154,7 @@ def test_run_set_overrides_and_controller_choice(cli, tmp_path):
     assert code == 0, err
     assert _files(out) == ["mine_PID.parquet", "mine_summary.json"]
     df = pd.read_parquet(out / "mine_PID.parquet")
-    assert len(df) == 400 and df["y"].iloc[0] == -2.5
+    assert len(df) == 2000 and df["y"].iloc[0] == -2.5
     # the edited path amplitude is the one simulated: the reference point follows 4 sin(...)
     x_ref = df["x_ref"].to_numpy()
     np.testing.assert_allclose(df["y_ref"], 4.0 * np.sin(2 * np.pi * (x_ref - 10.0) / 150.0), atol=1e-12)
@@ -203,7 +212,7 @@ BAD_FILES = {
     ),
     "malformed TOML": (lambda s: s.replace("[simulation]", "[simulation"), [], ["not valid TOML", "bad.toml"]),
     "unknown controller in compare": (
-        lambda s: s.replace('compare = ["PID", "FLC", "FAPID"]', 'compare = ["PID", "NOPE"]'),
+        lambda s: s.replace('compare = ["PIDpaper", "PID", "FLC", "FAPID"]', 'compare = ["PID", "NOPE"]'),
         [],
         ["compare", "'NOPE'"],
     ),

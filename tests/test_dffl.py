@@ -68,6 +68,8 @@ def _run(loop: str, ts: float):
             "simulation.sample_time": ts,
             "guidance.mode": "none",
             "initial.u": 0.0,
+            # ideal actuators: the closed forms are the law's own error dynamics, without servo lags
+            "actuators": {},
             **refs,
         },
     )

@@ -57,11 +57,17 @@ def test_fapid_gains_stay_in_the_certified_box_and_vary(outcomes, name):
             assert lo >= getattr(bounds, g)[0] and hi <= getattr(bounds, g)[1]
             k = r[f"{g}_{loop}"]
             assert np.all(k >= lo) and np.all(k <= hi), (loop, g, k.min(), k.max(), lo, hi)
-        # the scheduler actually schedules: Kp moves by a visible fraction of its box, in every FAPID loop
+        # the scheduler actually schedules: Kp changes at every sample in every FAPID loop ...
         kp = r[f"kp_{loop}"]
-        width = box.kp[1] - box.kp[0]
-        assert np.ptp(kp) > 0.1 * width, (loop, np.ptp(kp), width)
         assert len(np.unique(kp)) > 100, loop
+        # ... and by a visible fraction of its box in the loops the experiment excites. In the 3-D cases the
+        # speed loop starts in trim and its set-point never changes, so its error (and scheduling) stays small
+        width = box.kp[1] - box.kp[0]
+        excited = loop != "speed" or name == "speed"
+        if excited:
+            assert np.ptp(kp) > 0.1 * width, (loop, np.ptp(kp), width)
+        else:
+            assert np.sqrt(np.mean(r["e_speed"] ** 2)) < 0.05, loop
 
 
 @pytest.mark.parametrize("name", PAPER_EXPERIMENTS)
@@ -103,10 +109,13 @@ def test_tracked_error_and_table(outcomes, name):
         np.testing.assert_allclose(tracked_error(r, sc), e, rtol=0, atol=1e-12)
         rmses[ctl] = math.sqrt(float(np.mean(e**2)))
         assert o.table[ctl]["rmse"] == pytest.approx(rmses[ctl], rel=1e-12)
-    total = sum(rmses.values())
-    for ctl in o.results:
+    # the paper's sum-to-one normalisation runs over its three controllers; PIDpaper is reported beside them
+    three = list(sc.paper_nrmse)
+    assert len(three) == 3 and "PIDpaper" not in three and "nrmse" not in o.table["PIDpaper"]
+    total = sum(rmses[c] for c in three)
+    for ctl in three:
         assert o.table[ctl]["nrmse"] == pytest.approx(rmses[ctl] / total, rel=1e-12)
-    assert math.fsum(o.table[c]["nrmse"] for c in o.results) == pytest.approx(1.0, abs=1e-12)
+    assert math.fsum(o.table[c]["nrmse"] for c in three) == pytest.approx(1.0, abs=1e-12)
 
 
 def test_summary_json_in_process(outcomes):
@@ -114,8 +123,15 @@ def test_summary_json_in_process(outcomes):
     assert isinstance(s["version"], str) and s["version"]
     assert [e["name"] for e in s["experiments"]] == ["speed", "waves"]
     waves = s["experiments"][1]
-    assert list(waves["controllers"]) == ["PID", "DFFL", "FAPID"]
+    assert list(waves["controllers"]) == ["PIDpaper", "PID", "DFFL", "FAPID"]
     assert waves["paper"] == {"PID": 0.361, "DFFL": 0.450, "FAPID": 0.189}
+    # every experiment carries its comparison over the seeded draws
+    draws = waves["draws"]
+    assert draws["n_draws"] >= 2 and set(draws["controllers"]) == set(waves["controllers"])
+    assert len(draws["pairs"]) == 6
+    for c in draws["controllers"].values():
+        lo, hi = c["ci95"]
+        assert lo <= c["mean"] <= hi
     # tau63 is defined for the step experiments only
     assert all(c["tau63"] is None for c in waves["controllers"].values())
     assert all(isinstance(c["tau63"], float) for c in s["experiments"][0]["controllers"].values())

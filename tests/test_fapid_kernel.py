@@ -99,7 +99,8 @@ def test_projection_bound_is_reached_when_the_fuzzy_layer_pushes_past_it(short_c
     spec = LoopSpec(
         type="FAPID", kp=100.0, ki=20.0, kd=0.0, ke=1.0, kec=2.0, dkp=200.0, gain_bounds={"kp": (50.0, 120.0)}
     )
-    run = replace(base, autopilot=base.autopilot.model_copy(update={"speed": spec}))
+    # a cold start (zero thrust at 1.5 m/s) gives the speed loop a large error for the fuzzy layer to act on
+    run = replace(base, autopilot=base.autopilot.model_copy(update={"speed": spec}), start="cold")
     (r,) = run_batch_specs([run], sc.simulation)
     kp = r["kp_speed"]
     assert kp.min() == 50.0 and kp.max() <= 120.0

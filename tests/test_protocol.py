@@ -121,14 +121,15 @@ def test_step_time_shift_does_not_flip_a_significant_depth_verdict():
 
 @pytest.mark.parametrize(("reference", "same"), [("window_entry", True), ("time", False)])
 def test_wave_phase_is_referenced_to_window_entry(reference, same):
-    """Two identical vehicles reaching the window 10 m apart meet the same wave only with the entry reference."""
+    """Two identical vehicles reaching the window 9 m apart (600 samples at 1.5 m/s, so both cross x = 30 m at the
+    same point of a sample) meet the same wave only with the entry reference."""
     over = {
-        "reference.path.kind": "line", "reference.path.amplitude": 0.0, "initial.y": 0.0,
+        "reference.path.kind": "line", "reference.path.amplitude": 0.0, "initial.y": 0.0, "reference.path.speed": 1.5,
         "reference.depth.values": [0.0, 0.0], "disturbance.waves.x_min": 30.0, "simulation.duration": 60.0,
         "disturbance.waves.phase_reference": reference,
     }  # fmt: skip
     traces = []
-    for x0 in (0.0, -10.0):
+    for x0 in (0.0, -9.0):
         o = {**over, "initial.x": x0, "reference.path.x0": x0 + 10.0}
         r = auvtrack.simulate("paper/waves", "PID", overrides=o)
         k = int(np.argmax(r["x"] >= 30.0))  # first sample inside the window
@@ -136,6 +137,6 @@ def test_wave_phase_is_referenced_to_window_entry(reference, same):
     assert np.max(np.abs(traces[0])) > 0.05  # the wave really pushes the vehicle
     gap = float(np.max(np.abs(traces[0] - traces[1])))
     if same:
-        assert gap < 1e-3 * np.max(np.abs(traces[0]))
+        assert gap < 1e-9
     else:
         assert gap > 0.1 * np.max(np.abs(traces[0]))

@@ -16,7 +16,7 @@ from auvtrack.scenarios import load_scenario, scenario_runs
 from auvtrack.sim.kernel import SIGNAL_NAMES
 from auvtrack.sim.runner import run_batch_specs
 
-SHORT = {"simulation.duration": 20.0}
+SHORT = {"simulation.duration": 20.0, "initial.u": 0.0}  # from rest: a step to 1 m/s at t = 0
 
 
 @pytest.fixture(scope="module")
@@ -27,14 +27,14 @@ def result():
 def test_columns_and_units(result):
     df = result.to_pandas()
     assert list(df.columns) == ["t", *STATE_NAMES, *SIGNAL_NAMES]
-    assert len(df) == 400  # 20 s at 20 Hz
+    assert len(df) == 2000  # 20 s at 100 Hz
     units = df.attrs["units"]
     assert units["t"] == "s" and units["psi"] == "rad" and units["u"] == "m/s" and units["r"] == "rad/s"
     assert units["tau_u"] == "N" and units["tau_q"] == "N m" and units["u_ref"] == "m/s"
     assert dict(zip(STATE_NAMES, STATE_UNITS, strict=True)).items() <= units.items()
     assert df.attrs["version"] == auvtrack.__version__
     np.testing.assert_array_equal(df["u"].to_numpy(), result.states[:, 5])
-    np.testing.assert_array_equal(df["t"].to_numpy(), np.arange(400) * 0.05)
+    np.testing.assert_array_equal(df["t"].to_numpy(), np.arange(2000) * 0.01)
 
 
 def test_named_access(result):
@@ -111,7 +111,9 @@ def test_same_scenario_twice_identical():
 def test_summary_saturation_fraction():
     # u_ref = 3 m/s needs (70 + 300) * 3 = 1110 N > 700 N: the thrust sits at its limit most of the run
     res = auvtrack.simulate(
-        "paper/speed", "PID", overrides={"reference.speed.values": [3.0] * 4, "simulation.duration": 100.0}
+        "paper/speed",
+        "PID",
+        overrides={"reference.speed.values": [3.0] * 4, "simulation.duration": 100.0, "actuators": {}},  # ideal
     )
     at_limit = float(np.mean(np.abs(res["tau_u"]) >= 700.0))
     assert at_limit > 0.5

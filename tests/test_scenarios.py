@@ -128,15 +128,19 @@ def test_autopilot_family_without_a_loop_falls_back_to_pid():
     assert (fapid.speed.type, fapid.depth.type, fapid.heading.type) == ("FAPID", "FAPID", "FAPID")
 
 
-def test_autopilot_inactive_loops_are_off_and_pid_is_the_papers():
-    sc = load_scenario("paper/horizontal")
-    ap = sc.autopilot("PID")
+def test_autopilot_inactive_loops_are_off_and_pidpaper_is_the_papers():
+    sc = load_scenario("paper/horizontal", {"compared_loops": ["speed", "heading"]})
+    ap = sc.autopilot("PIDpaper")
     assert ap.depth.type == "off" and ap.pitch.type == "off"
     assert (ap.speed.kp, ap.speed.ki, ap.speed.kd) == (100.0, 20.0, 0.0)
     assert (ap.heading.kp, ap.heading.ki, ap.heading.kd) == (100.0, 20.0, 100.0)
-    d = load_scenario("paper/depth").autopilot("PID")
+    d = load_scenario("paper/depth").autopilot("PIDpaper")
     assert (d.depth.kp, d.depth.ki, d.depth.kd) == (2.0, 0.1, 1.0)
-    assert (d.pitch.kp, d.pitch.ki, d.pitch.kd) == (200.0, 1.0, 100.0)
+    # the inner pitch gains read per degree (paper/controllers.toml): 200 N m/deg, 1 N m/(deg s), 100 N m s/deg
+    deg = math.degrees(1.0)
+    assert (d.pitch.kp, d.pitch.ki, d.pitch.kd) == pytest.approx((200.0 * deg, 1.0 * deg, 100.0 * deg), rel=1e-7)
+    # in the depth case only the depth loop is compared: the speed loop is the retuned PID baseline
+    assert d.speed == load_scenario("paper/depth").autopilot("PID").speed
 
 
 def test_fapid_starts_from_the_pid_baseline():
@@ -159,7 +163,8 @@ def test_shipped_scenarios_load():
     assert "paper/controllers" not in shipped_scenarios()  # the library is not a scenario
     for n in PAPER_EXPERIMENTS:
         sc = load_scenario(f"paper/{n}")
-        assert sc.name == n and sc.paper_nrmse and set(sc.paper_nrmse) == set(sc.compare)
+        # the paper's three controllers, and the paper's printed gains beside them
+        assert sc.name == n and sc.paper_nrmse and set(sc.paper_nrmse) | {"PIDpaper"} == set(sc.compare)
         assert math.fsum(sc.paper_nrmse.values()) == pytest.approx(1.0, abs=1.5e-3)
 
 
@@ -168,7 +173,7 @@ def test_overrides_mapping_and_strings_agree():
     b = load_scenario("paper/speed", ["simulation.duration=50", "initial.u = 0.25", "guidance.min_distance=2"])
     assert a == b
     assert a.simulation.duration == 50.0 and a.initial.u == 0.25 and a.guidance.min_distance == 2.0
-    assert a.simulation.sample_time == 0.05  # untouched
+    assert a.simulation.sample_time == 0.01  # untouched
 
 
 def test_override_values_are_read_as_toml():

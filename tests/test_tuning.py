@@ -43,9 +43,9 @@ def test_gate_refuses_what_it_must_and_admits_the_shipped_tuned_families(heading
     base = heading_case.runs[0].autopilot
     # the paper's heading PID is stable but far from the robustness target (Ms ~ 6)
     assert tuning.gate_violation(base, heading_case) > 0
-    # Ki = 500 destabilises the yaw loop: refused with a larger violation
+    # Ki = 500 destabilises the yaw loop: refused, and ranked after every stable candidate (violation >= 100)
     unstable = base.model_copy(update={"heading": LoopSpec(type="PID", kp=100.0, ki=500.0, kd=100.0)})
-    assert tuning.gate_violation(unstable, heading_case) > tuning.gate_violation(base, heading_case)
+    assert tuning.gate_violation(unstable, heading_case) >= 100.0 > tuning.gate_violation(base, heading_case)
     sc = load_scenario("tuning/heading")
     for family in ("PID", "FLC", "FAPID"):
         assert tuning.gate_violation(sc.autopilot(family), heading_case) == 0.0, family

@@ -82,14 +82,14 @@ def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[
         # t = -Ts so the first step counts too, at its true time t = 0
         y, ref = result[y_name], result[ref_name]
         dt = scenario.simulation.sample_time
-        steps = metrics.step_metrics(
-            np.concatenate([[t[0] - dt], t]), np.concatenate([[y[0]], y]), np.concatenate([[y[0]], ref])
-        )
-        out["tau63"] = steps["tau63_mean"]
-        out["tau63_steps"] = steps["tau63"]
-        out["tau_effective"] = steps["effective_time_constant_mean"]
-        out["overshoot"] = steps["overshoot_max"]
-        out["settling_time"] = steps["settling_time_mean"]
+        ref_ext = np.concatenate([[y[0]], ref])
+        if np.any(np.abs(np.diff(ref_ext)) > 1e-9):  # a run shorter than the first step has no time constant
+            steps = metrics.step_metrics(np.concatenate([[t[0] - dt], t]), np.concatenate([[y[0]], y]), ref_ext)
+            out["tau63"] = steps["tau63_mean"]
+            out["tau63_steps"] = steps["tau63"]
+            out["tau_effective"] = steps["effective_time_constant_mean"]
+            out["overshoot"] = steps["overshoot_max"]
+            out["settling_time"] = steps["settling_time_mean"]
     limits = {
         "tau_u": scenario.actuators.tau_u_max,
         "tau_r": scenario.actuators.tau_r_max,

@@ -67,7 +67,7 @@ TYPICAL = {"speed": (1.0, 0.5), "depth": (3.0, 0.5), "heading": (1.0, 0.2)}
 FLC_KU_RANGE = {"speed": (30.0, 30000.0), "depth": (0.02, 2.0), "heading": (30.0, 5000.0)}
 FLC_MODE = {"speed": "incremental", "depth": "absolute", "heading": "absolute"}
 PID_GAINS = {"speed": ("kp", "ki"), "depth": ("kp", "ki", "kd"), "heading": ("kp", "ki", "kd")}  # speed: PI
-PID_RANGE = 10.0  # PID gains searched in [K_paper / 10, 10 K_paper]
+PID_RANGE = 30.0  # PID gains searched in [K_paper / 30, 30 K_paper] (with 10x the speed PID hit both edges)
 MAX_FRACTION = 2.0  # FAPID: |dK| <= 2 K0 ...
 _PENALTY = 1e3  # CMA-ES value of a refused or failed proposal, plus its gate violation
 GAIN_FLOOR = 0.1  # ... with the scheduled gains projected to >= 0.1 K0, so that no gain changes sign
@@ -181,8 +181,10 @@ def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.nda
 def gate_violation(autopilot: Autopilot, case: TuningCase) -> float:
     """How far a candidate is from admissible: 0 if it passes the gate (see module doc), else > 0.
 
-    ``100 (rho - 1)`` for an unstable vertex (rho: the largest spectral radius) plus ``max Ms - MS_MAX``, capped
-    at 1e3. CMA-ES ranks a refused proposal by this, so the search is led back into the admissible set.
+    A stable candidate that misses the robustness target scores ``max Ms - MS_MAX`` (capped at 100); an unstable
+    one scores ``100 + 100 (rho - 1)`` (rho: the largest spectral radius over the vertices, capped at 1e3), so it
+    ranks after every stable one. CMA-ES ranks a refused proposal by this, which leads the search back into the
+    admissible set.
     """
     from auvtrack.control.gate import gate
 
@@ -193,9 +195,10 @@ def gate_violation(autopilot: Autopilot, case: TuningCase) -> float:
     )  # fmt: skip
     if report.passed:
         return 0.0
+    if not report.stable:
+        return float(min(100.0 + 100.0 * (report.spectral_radius - 1.0), 1e3))
     ms = max((m.ms for m in report.margins.values()), default=0.0)
-    violation = 100.0 * max(report.spectral_radius - 1.0, 0.0) + max(ms - MS_MAX, 0.0)
-    return float(min(violation, 1e3)) if math.isfinite(violation) else 1e3
+    return float(min(max(ms - MS_MAX, 0.0), 100.0)) if math.isfinite(ms) else 100.0
 
 
 @dataclass(frozen=True)

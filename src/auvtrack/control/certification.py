@@ -56,6 +56,9 @@ def certify_autopilot(autopilot: Autopilot, params: VehicleParams, *, speed: flo
     return certify(loops, params, speed=speed, heave=heave, **kw)
 
 
+_BLOCK_LOOPS = {"speed": ("speed",), "depth": ("depth", "pitch"), "heading": ("heading",)}
+
+
 def require_stable(
     autopilot: Autopilot,
     params: VehicleParams,
@@ -76,9 +79,13 @@ def require_stable(
 
     report = gate(autopilot, params, actuators or ActuatorConfig(), sample_time=sample_time, speed=speed)
     if not report.stable:
+        block = report.unstable_blocks[0] if report.unstable_blocks else ""
+        loops = [lp for lp in _BLOCK_LOOPS.get(block, ()) if getattr(autopilot, lp).type != "off"]
+        gains = {lp: (s.kp, s.ki, s.kd) for lp in loops if (s := getattr(autopilot, lp)).type in ("PID", "FAPID")}
+        at = f" at FAPID vertex {report.worst_vertex}" if report.worst_vertex else ""
         raise ConfigError(
-            where,
-            None,
-            f"the sampled closed loop is unstable (spectral radius {report.spectral_radius:.6f} > 1 at vertex "
-            f"{report.worst_vertex or 'nominal'}): see `auvtrack certify`",
+            f"{where}.{'/'.join(loops)}" if loops else where,
+            gains or None,
+            f"gains outside the stable set: the sampled closed loop is unstable (spectral radius "
+            f"{report.spectral_radius:.6f} > 1{at}): see `auvtrack certify`",
         )

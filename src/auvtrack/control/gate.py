@@ -284,6 +284,15 @@ class OpenLoop:
         return -(x @ self.c.ravel())
 
 
+# the decoupled block of each plant, actuator and controller state (see ClosedLoop.unstable_blocks)
+_BLOCK_OF_STATE = {
+    "u": "speed", "lag.tau_u": "speed", "speed": "speed",
+    "z": "depth", "theta": "depth", "w": "depth", "q": "depth", "lag.delta": "depth", "depth": "depth",
+    "pitch": "depth",
+    "psi": "heading", "v": "heading", "r": "heading", "lag.tau_r": "heading", "heading": "heading",
+}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class ClosedLoop:
     """The linear discrete closed loop of an autopilot, at the sample times of the kernel.
@@ -328,6 +337,23 @@ class ClosedLoop:
     dropped_states: tuple[str, ...] = ()
     dropped_modes: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _start: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def unstable_blocks(self) -> tuple[str, ...]:
+        """The decoupled blocks (``"speed"``; ``"depth"``: heave, pitch and the depth/pitch loops; ``"heading"``)
+        that hold an eigenvalue on or outside the unit circle.
+
+        The blocks do not interact in the linearisation about straight, level flight, so an eigenvector has
+        (numerically) zero entries outside its block: the block with the largest share of it is the culprit.
+        """
+        lam, vec = np.linalg.eig(self.a)
+        found = []
+        for i in np.nonzero(np.abs(lam) >= 1.0)[0]:
+            share: dict[str, float] = {}
+            for name, x in zip(self.state_names, np.abs(vec[:, i]), strict=True):
+                block = _BLOCK_OF_STATE.get(name) or _BLOCK_OF_STATE.get(name.split(".")[0], "other")
+                share[block] = share.get(block, 0.0) + float(x)
+            found.append(max(share, key=share.__getitem__))
+        return tuple(dict.fromkeys(found))
 
     def eigenvalues(self) -> np.ndarray:
         """Closed-loop eigenvalues (z-plane)."""
@@ -789,6 +815,9 @@ class GateReport:
     sample_time, speed : float
     notes : tuple of str
         What the linear certificate leaves out.
+    unstable_blocks : tuple of str
+        At the worst vertex, the decoupled blocks with an unstable mode: ``"speed"``, ``"depth"`` (the depth and
+        pitch loops with heave and pitch) or ``"heading"`` (:meth:`ClosedLoop.unstable_blocks`).
     """
 
     stable: bool
@@ -805,6 +834,7 @@ class GateReport:
     sample_time: float
     speed: float
     notes: tuple[str, ...] = ()
+    unstable_blocks: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (complex numbers as [re, im], inf as a string)."""
@@ -975,4 +1005,5 @@ def gate(
         sample_time=float(sample_time),
         speed=float(speed),
         notes=tuple(notes),
+        unstable_blocks=() if stable else worst_cl.unstable_blocks(),
     )
