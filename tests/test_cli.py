@@ -163,7 +163,7 @@ def test_run_set_overrides_and_controller_choice(cli, tmp_path):
 def test_run_csv_reads_back(cli, tmp_path):
     out = tmp_path / "out"
     code, _, err = cli("run", "paper/speed", "--out", out, "--format", "csv", "--no-figure",
-                       "--set", "simulation.duration=10", "-c", "FAPID")  # fmt: skip
+                       "--set", "simulation.duration=10", "--set", "initial.u=0", "-c", "FAPID")  # fmt: skip
     assert code == 0, err
     assert _files(out) == ["speed_FAPID.csv", "speed_summary.json"]
     path = out / "speed_FAPID.csv"
@@ -171,7 +171,8 @@ def test_run_csv_reads_back(cli, tmp_path):
     df = pd.read_csv(path, comment="#")
     import auvtrack
 
-    r = auvtrack.simulate("paper/speed", "FAPID", overrides={"simulation.duration": 10})
+    r = auvtrack.simulate("paper/speed", "FAPID", overrides={"simulation.duration": 10, "initial.u": 0})
+    assert np.ptp(r["u"]) > 0.5  # from rest to 1 m/s: a real transient is written and read back
     assert list(df.columns) == ["t", *r.names]
     assert np.array_equal(df["t"].to_numpy(), r.time)
     for name in ("u", "tau_u", "kp_speed", "e_speed"):

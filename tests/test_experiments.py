@@ -61,13 +61,13 @@ def test_fapid_gains_stay_in_the_certified_box_and_vary(outcomes, name):
         kp = r[f"kp_{loop}"]
         assert len(np.unique(kp)) > 100, loop
         # ... and by a visible fraction of its box in the loops the experiment excites. In the 3-D cases the
-        # speed loop starts in trim and its set-point never changes, so its error (and scheduling) stays small
+        # speed loop starts in trim and its set-point never changes, and the depth ramps at 0.1 m/s, so their
+        # errors (and scheduling) stay small; the heading loop turns through every bend
         width = box.kp[1] - box.kp[0]
-        excited = loop != "speed" or name == "speed"
-        if excited:
+        if loop == "heading" or name == loop:
             assert np.ptp(kp) > 0.1 * width, (loop, np.ptp(kp), width)
         else:
-            assert np.sqrt(np.mean(r["e_speed"] ** 2)) < 0.05, loop
+            assert np.sqrt(np.mean(r[f"e_{loop}"] ** 2)) < 0.05, loop
 
 
 @pytest.mark.parametrize("name", PAPER_EXPERIMENTS)

@@ -82,13 +82,14 @@ def test_draws_are_deterministic_and_seeded():
 
 
 def test_compare_over_draws_is_repeatable_and_paired():
-    sc = load_scenario("paper/speed", {"simulation.duration": 80.0})
+    sc = load_scenario("paper/horizontal", {"simulation.duration": 60.0})
     one = compare_over_draws(sc, ["PID", "FLC"], n_draws=4, seed=5, n_boot=200)
     two = compare_over_draws(sc, ["PID", "FLC"], n_draws=4, seed=5, n_boot=200)
     for k in one.values:
         np.testing.assert_array_equal(one.values[k], two.values[k])
-    # each draw differs (the step times moved), so the draws are really different cases
-    assert np.ptp(one.values["PID"]) > 0
+    assert one.intervals == two.intervals
+    # each draw differs (the initial offset moved), so the draws are really different cases
+    assert np.ptp(one.values["PID"]) > 0.01
     (pair,) = one.pairs
     assert pair.mean_difference == pytest.approx(float(np.mean(one.values["PID"] - one.values["FLC"])))
 

@@ -67,7 +67,10 @@ class ExperimentOutcome:
         the scenario's ``paper_nrmse``; all compared controllers if it has none). ``PIDpaper`` (the paper's printed
         gains) is reported beside them but is not one of the three: the fair comparison uses the retuned PID."""
         names = [k for k in self.scenario.paper_nrmse if k in self.table] or list(self.table)
-        return metrics.normalized_rmse({k: self.table[k]["rmse"] for k in names})
+        rmses = {k: self.table[k]["rmse"] for k in names}
+        if not any(v > 0 for v in rmses.values()):  # e.g. a run that ends before its first step: no shares
+            return dict.fromkeys(names, float("nan"))
+        return metrics.normalized_rmse(rmses)
 
 
 def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[str, Any]:

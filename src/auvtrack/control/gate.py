@@ -339,10 +339,9 @@ class ClosedLoop:
     _start: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def unstable_blocks(self) -> tuple[str, ...]:
-        """The decoupled blocks (``"speed"``; ``"depth"``: heave, pitch and the depth/pitch loops; ``"heading"``)
-        that hold an eigenvalue on or outside the unit circle.
+        """The decoupled blocks that hold an eigenvalue on or outside the unit circle.
 
-        The blocks do not interact in the linearisation about straight, level flight, so an eigenvector has
+        Blocks: ``"speed"``; ``"depth"`` (heave, pitch and the depth/pitch loops); ``"heading"``. The blocks do not interact in the linearisation about straight, level flight, so an eigenvector has
         (numerically) zero entries outside its block: the block with the largest share of it is the culprit.
         """
         lam, vec = np.linalg.eig(self.a)
