@@ -341,8 +341,9 @@ class ClosedLoop:
     def unstable_blocks(self) -> tuple[str, ...]:
         """The decoupled blocks that hold an eigenvalue on or outside the unit circle.
 
-        Blocks: ``"speed"``; ``"depth"`` (heave, pitch and the depth/pitch loops); ``"heading"``. The blocks do not interact in the linearisation about straight, level flight, so an eigenvector has
-        (numerically) zero entries outside its block: the block with the largest share of it is the culprit.
+        Blocks: ``"speed"``; ``"depth"`` (heave, pitch and the depth/pitch loops); ``"heading"``. They do not
+        interact in the linearisation about straight, level flight, so an eigenvector has (numerically) zero entries
+        outside its block: the block with the largest share of it is the culprit.
         """
         lam, vec = np.linalg.eig(self.a)
         found = []
