@@ -35,6 +35,7 @@ import numpy as np
 
 from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict, scenario_runs
 from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import run_batch_specs
 from auvtrack.stats import bootstrap_paired_difference
 
@@ -44,16 +45,6 @@ STEP_JITTER = 2.5  # s
 OFFSET = 1.0  # m
 N_BOOT = 2000
 RELEVANCE = 0.01  # practical margin of a verdict, relative to the pair's mean RMSE
-
-# the kernel accumulator that holds each metric's RMSE (see auvtrack.sim.result.summarize_accumulators)
-SUMMARY_KEY = {
-    "speed": "rms_e_speed",
-    "depth": "rms_e_depth",
-    "heading": "rms_e_heading",
-    "cross_track": "rms_cross_track",
-    "position": "rms_position_error",
-    "tracking_3d": "rms_tracking_3d",
-}
 
 
 def _jitter_profile(profile: Mapping[str, Any], rng: np.random.Generator, jitter: float) -> dict[str, Any] | None:
@@ -207,7 +198,7 @@ def compare_over_draws(
     draws = draw_scenarios(scenario, n_draws, seed, **draw_kwargs)
     specs = [spec for sc in draws for spec in scenario_runs(sc, names, check_stability=False)]
     results = run_batch_specs(specs, scenario.simulation, record=False)
-    key = SUMMARY_KEY[scenario.metric]
+    key = TRACKED_ERROR_KEY[scenario.metric]
     values = {n: np.empty(n_draws) for n in names}
     effort = {n: np.empty(n_draws) for n in names}
     for k, res in enumerate(results):

@@ -44,10 +44,11 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.comparison import SUMMARY_KEY, draw_scenarios
+from auvtrack.comparison import draw_scenarios
 from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import RunSpec, run_batch_specs
 
 TUNE_SEED = 20250926  # the paper's publication date
@@ -165,7 +166,7 @@ def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.nda
     runs = [replace(run, autopilot=ap) for ap in autopilots for run in case.runs]
     results = run_batch_specs(runs, case.scenario.simulation, record=False)
     n_draws = len(case.runs)
-    key, act = SUMMARY_KEY[case.scenario.metric], _ACTUATOR[case.loop]
+    key, act = TRACKED_ERROR_KEY[case.scenario.metric], _ACTUATOR[case.loop]
     rmse = np.empty((len(autopilots), n_draws))
     cost = np.empty_like(rmse)
     for k, res in enumerate(results):

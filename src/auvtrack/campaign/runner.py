@@ -50,6 +50,7 @@ from auvtrack.campaign.spec import VEHICLE_GROUPS, Campaign, sample_run, spec_ha
 from auvtrack.errors import ConfigError
 from auvtrack.io import atomic_write, atomic_write_text, check_output_dir, output_path
 from auvtrack.scenarios.schema import Initial, Scenario, Waves
+from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import RunSpec
 
 MANIFEST = "campaign.json"
@@ -57,14 +58,7 @@ RESULTS = "results.parquet"
 CHUNK_DIR = "chunks"
 
 # the scenario's tracked error (Scenario.metric) as a campaign metric column
-PRIMARY_METRIC = {
-    "speed": "rms_e_speed",
-    "depth": "rms_e_depth",
-    "heading": "rms_e_heading",
-    "cross_track": "rms_cross_track",
-    "position": "rms_position_error",
-    "tracking_3d": "rms_tracking_3d",
-}
+PRIMARY_METRIC = TRACKED_ERROR_KEY
 
 _KERNEL_LOCK = threading.Lock()  # numba's default workqueue layer must not be entered from two threads at once
 

@@ -30,6 +30,16 @@ from auvtrack.sim.kernel import (
     SIGNAL_UNITS,
 )
 
+# the accumulator summary key that holds the RMSE of each scenario metric (Scenario.metric, the tracked error)
+TRACKED_ERROR_KEY = {
+    "speed": "rms_e_speed",
+    "depth": "rms_e_depth",
+    "heading": "rms_e_heading",
+    "cross_track": "rms_cross_track",
+    "position": "rms_position_error",
+    "tracking_3d": "rms_tracking_3d",
+}
+
 
 def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True) -> dict[str, float]:
     """Metrics from the kernel's accumulators of one run (RMS errors, IAE, effort, saturation fractions).
