@@ -141,3 +141,38 @@ def test_wave_phase_is_referenced_to_window_entry(reference, same):
         assert gap < 1e-9
     else:
         assert gap > 0.1 * np.max(np.abs(traces[0]))
+
+
+def test_membership_width_scaling_hand_values_and_default():
+    from auvtrack.fuzzy import table1
+    from auvtrack.fuzzy.table1 import scaled_widths
+    from auvtrack.fuzzy.variable import END_SIGMA_FACTOR
+
+    assert scaled_widths((-3.0, 3.0), 1.0) is None  # the default systems, exactly
+    w = scaled_widths((-3.0, 3.0), 1.5)  # spacing h = 1
+    assert w[1:6] == [1.5] * 5 and w[0] == w[6] == pytest.approx(1.5 * END_SIGMA_FACTOR)
+    z = table1(input_width=1.5)[0].inputs[0].terms["Z"]
+    assert (z.a, z.b, z.c) == (-1.5, 0.0, 1.5)
+    assert table1(input_width=1.0)[0].to_dict() == table1()[0].to_dict()
+    with pytest.raises(Exception, match="input_width"):
+        scaled_widths((-3.0, 3.0), 0.4)  # the triangles would leave gaps
+
+
+def test_membership_width_changes_the_fuzzy_loops_only_and_batches_must_agree():
+    from dataclasses import replace
+
+    from auvtrack.errors import ConfigError
+    from auvtrack.scenarios import scenario_runs
+    from auvtrack.sim.runner import run_batch_specs
+
+    over = {"simulation.duration": 40.0}
+    wide = {**over, "fuzzy_mf_width": 1.5}
+    base = {r.label: r for r in auvtrack.simulate_all("paper/horizontal", overrides=over)}
+    varied = {r.label: r for r in auvtrack.simulate_all("paper/horizontal", overrides=wide)}
+    assert np.array_equal(base["PID"].states, varied["PID"].states)  # no fuzzy system in a PID
+    assert not np.array_equal(base["FLC"].states, varied["FLC"].states)
+    sc = load_scenario("paper/horizontal", over)
+    a = scenario_runs(sc, ["FLC"])[0]
+    b = replace(a, autopilot=a.autopilot.model_copy(update={"mf_width": 1.5}))
+    with pytest.raises(ConfigError, match="mf_width"):
+        run_batch_specs([a, b], sc.simulation)

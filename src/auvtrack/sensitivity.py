@@ -41,10 +41,11 @@ The open choices (:data:`CHOICES`; a choice is skipped for an experiment it does
 * ``start``: trimmed (bumpless) start -> cold start (integrators and actuators at zero).
 * ``wave_phase``: waves experiment only: wave phase referenced to the window entry -> to t = 0 (each controller then
   meets the wave at a different phase).
+* ``mf_width``: the width of every fuzzy input membership function (``fuzzy_mf_width``, the same for FLC and
+  FAPID; :func:`auvtrack.fuzzy.table1.scaled_widths`), 1 -> 0.75 and 1.5. The tuned scalings are kept.
 * ``actuators``: the realistic thruster and rudder (lag, rate limit) -> ideal actuators (as the paper assumes).
 
-Not covered: the width (and placement) of the fuzzy membership functions is also left open by the paper, but it is
-not a scenario setting (the Table 1 systems are fixed in :mod:`auvtrack.fuzzy`), so no override can vary it here.
+Not covered: the placement of the membership-function centres (evenly spaced; also left open by the paper).
 """
 
 from __future__ import annotations
@@ -194,6 +195,12 @@ CHOICES: tuple[Choice, ...] = (
         (Alternative("phase@t0", {"disturbance.waves.phase_reference": "time"}),),
         applies=lambda sc: sc.disturbance.waves.enabled,
         gate=False,
+    ),
+    Choice(
+        "mf_width",
+        "width of the fuzzy input membership functions (1: neighbours cross at 0.5), for FLC and FAPID alike",
+        (Alternative("MF x0.75", {"fuzzy_mf_width": 0.75}), Alternative("MF x1.5", {"fuzzy_mf_width": 1.5})),
+        applies=lambda sc: any(f in sc.compare for f in ("FLC", "FAPID")),
     ),
     Choice(
         "actuators",

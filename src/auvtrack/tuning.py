@@ -14,8 +14,9 @@ is, the same for every family and loop:
   where RMSE is the case's tracked error, RMSE_paper the paper PID's on the same draw (a normalisation
   constant), TV the total variation of the loop's applied actuator (N, N m) over the run, ``limit`` the actuator's
   limit and T the duration: a controller that swings its actuator full scale once per second pays as much as one
-  that doubles its tracking error. Caps: a run that diverges, or saturates the loop's actuator more than
-  ``SATURATION_CAP`` of the time, costs infinity.
+  that doubles its tracking error. Caps: a run that diverges, saturates the loop's actuator more than
+  ``SATURATION_CAP`` of the time, or (speed and depth cases) overshoots a set-point step by more than
+  ``OVERSHOOT_CAP`` of the step, costs infinity.
 * **Gate** (the same for every family): a candidate is *admissible* only if its autopilot passes
   :func:`auvtrack.control.gate.gate` on the simulated plant (discrete time, heave, filters, actuator lags;
   PID exactly, FAPID at every vertex of its reachable gain box, FLC by its local linearisation) with a sensitivity
@@ -58,6 +59,8 @@ MAX_PROPOSALS = 20 * N_ADMISSIBLE
 POPSIZE = 12
 EFFORT_WEIGHT = 1.0
 SATURATION_CAP = 0.25
+OVERSHOOT_CAP = 0.25  # of the step, on the speed and depth cases
+OVERSHOOT_RECORD_EVERY = 10  # the overshoot is read from samples 0.1 s apart
 MS_MAX = 2.0
 
 FAMILIES = ("PID", "FLC", "FAPID")
@@ -74,6 +77,7 @@ _PENALTY = 1e3  # CMA-ES value of a refused or failed proposal, plus its gate vi
 GAIN_FLOOR = 0.1  # ... with the scheduled gains projected to >= 0.1 K0, so that no gain changes sign
 # the actuator of each loop: (summary suffix, how to get its limit from the scenario)
 _ACTUATOR = {"speed": "tau_u", "depth": "tau_q", "heading": "tau_r"}
+_STEP_SIGNALS = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}  # the cases with set-point steps
 
 
 @dataclass(frozen=True)
@@ -161,12 +165,34 @@ def tuning_case(loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED) -
     return replace(case, reference_rmse=rmse[0])
 
 
+def max_overshoot(result, metric: str, sample_time: float) -> float:
+    """Largest overshoot (fraction of the step) over the set-point steps of a speed or depth run; 0 without steps.
+
+    As :mod:`auvtrack.experiments` measures it: the initial state is prepended as the value before t = 0, so a
+    first set-point away from the start counts as a step.
+    """
+    from auvtrack import metrics
+
+    y_name, ref_name = _STEP_SIGNALS[metric]
+    t, y, ref = result.time, result[y_name], result[ref_name]
+    ref_ext = np.concatenate([[y[0]], ref])
+    if not np.any(np.abs(np.diff(ref_ext)) > 1e-9):
+        return 0.0
+    steps = metrics.step_metrics(np.concatenate([[t[0] - sample_time], t]), np.concatenate([[y[0]], y]), ref_ext)
+    return float(steps["overshoot_max"])
+
+
 def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.ndarray, np.ndarray]:
     """(RMSE, cost) arrays of shape (n_candidates, n_draws), all candidates x draws in one kernel batch."""
     runs = [replace(run, autopilot=ap) for ap in autopilots for run in case.runs]
-    results = run_batch_specs(runs, case.scenario.simulation, record=False)
+    metric = case.scenario.metric
+    steps = metric in _STEP_SIGNALS  # the overshoot cap needs the trajectory (decimated: metrics stay exact)
+    sim = case.scenario.simulation
+    if steps:
+        sim = sim.model_copy(update={"record_every": OVERSHOOT_RECORD_EVERY})
+    results = run_batch_specs(runs, sim, record=steps)
     n_draws = len(case.runs)
-    key, act = TRACKED_ERROR_KEY[case.scenario.metric], _ACTUATOR[case.loop]
+    key, act = TRACKED_ERROR_KEY[metric], _ACTUATOR[case.loop]
     rmse = np.empty((len(autopilots), n_draws))
     cost = np.empty_like(rmse)
     for k, res in enumerate(results):
@@ -175,6 +201,8 @@ def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.nda
         rmse[i, j] = s[key]
         tv = s[f"total_variation_{act}"] / (case.actuator_limit * s["simulated_time"])
         bad = res.diverged or not math.isfinite(s[key]) or s[f"saturated_{act}"] > SATURATION_CAP
+        if steps and not bad:
+            bad = max_overshoot(res, metric, sim.sample_time * sim.record_every) > OVERSHOOT_CAP
         cost[i, j] = math.inf if bad else s[key] / case.reference_rmse[j] + EFFORT_WEIGHT * tv
     return rmse, cost
 

@@ -511,7 +511,7 @@ def discrete_closed_loop(
     if not (speed > 0 and math.isfinite(speed)):
         raise ConfigError("speed", speed, "must be a cruise speed > 0 [m/s] (the planes need way on)")
     ts = float(sample_time)
-    bank, edges = default_bank()
+    bank, edges = default_bank(input_width=autopilot.mf_width)
     ctl = autopilot.pack(actuators, edges)
     act = actuators.pack()
     pc = (model or plant).pack()
@@ -942,7 +942,7 @@ def gate(
     """
     from auvtrack.control.bank import default_bank
 
-    bank, edges = default_bank()
+    bank, edges = default_bank(input_width=autopilot.mf_width)
     ctl = autopilot.pack(actuators, edges)
     types = {loop: int(ctl[_ROW[loop], C_TYPE]) for loop in LOOPS}
     methods = {loop: _METHOD[_TYPE_NAME[t]] for loop, t in types.items() if t != CT_OFF}

@@ -156,6 +156,9 @@ class Autopilot(Config):
     pitch: LoopSpec = LoopSpec()
     heading: LoopSpec = LoopSpec()
     theta_ref_limit_deg: float = Field(30.0, gt=0, le=80, description="Limit of the pitch reference [deg].")
+    mf_width: float = Field(
+        1.0, gt=0.5, le=3.0, description="Width of the fuzzy input membership functions relative to the default."
+    )
 
     @model_validator(mode="after")
     def _dffl_channels(self) -> Autopilot:

@@ -21,8 +21,9 @@ PB      Z     PS    PM    PB    PB    PB    PB
 
 from __future__ import annotations
 
+from auvtrack.errors import ConfigError
 from auvtrack.fuzzy.system import DEFAULT_RESOLUTION, FuzzySystem
-from auvtrack.fuzzy.variable import SEVEN_TERM_NAMES, seven_terms
+from auvtrack.fuzzy.variable import END_SIGMA_FACTOR, SEVEN_TERM_NAMES, seven_terms
 
 __all__ = ["FLC_TABLE", "TABLE1_DKD", "TABLE1_DKI", "TABLE1_DKP", "flc_table", "standard_flc", "table1"]
 
@@ -66,12 +67,29 @@ def flc_table(names: tuple[str, ...] = SEVEN_TERM_NAMES) -> tuple[str, ...]:
 FLC_TABLE: tuple[str, ...] = flc_table()
 
 
+def scaled_widths(universe: tuple[float, float], scale: float) -> list[float] | None:
+    """Term widths of a 7-term variable ``scale`` times the defaults of :func:`seven_terms` (None for 1).
+
+    Inner triangles get the half-width ``scale * h`` (h the spacing of the centres; the default feet at the
+    neighbouring centres are ``scale = 1``), the end Gaussians ``scale`` times their default sigma. Wider terms
+    (scale > 1) overlap more and give a smoother, flatter surface; narrower ones (0.5 < scale < 1) a steeper one.
+    Below 0.5 the triangles no longer cover the universe.
+    """
+    if scale == 1.0:
+        return None
+    if not scale > 0.5:
+        raise ConfigError("input_width", scale, "must be > 0.5 (narrower terms leave gaps between the triangles)")
+    h = (universe[1] - universe[0]) / 6.0
+    return [scale * h * END_SIGMA_FACTOR, *([scale * h] * 5), scale * h * END_SIGMA_FACTOR]
+
+
 def table1(
     e_universe: tuple[float, float] = (-3.0, 3.0),
     ec_universe: tuple[float, float] = (-3.0, 3.0),
     out_universe: tuple[float, float] = (-3.0, 3.0),
     defuzzifier: str = "centroid",
     resolution: int = DEFAULT_RESOLUTION,
+    input_width: float = 1.0,
 ) -> tuple[FuzzySystem, FuzzySystem, FuzzySystem]:
     """The three Table-1 systems (dKp, dKi, dKd) of the paper.
 
@@ -88,14 +106,16 @@ def table1(
         Centroid is the paper's (Section 3.3).
     resolution : int
         Output grid points of the centroid.
+    input_width : float
+        Width of the input terms relative to the default (:func:`scaled_widths`; 1: neighbours cross at 0.5).
 
     Returns
     -------
     tuple of FuzzySystem
         (dKp, dKi, dKd), named ``"dKp"``, ``"dKi"``, ``"dKd"``.
     """
-    e = seven_terms("e", e_universe)
-    ec = seven_terms("ec", ec_universe)
+    e = seven_terms("e", e_universe, widths=scaled_widths(e_universe, input_width))
+    ec = seven_terms("ec", ec_universe, widths=scaled_widths(ec_universe, input_width))
     out = []
     for name, tab in (("dKp", TABLE1_DKP), ("dKi", TABLE1_DKI), ("dKd", TABLE1_DKD)):
         out.append(
@@ -118,6 +138,7 @@ def standard_flc(
     out_universe: tuple[float, float] = (-1.0, 1.0),
     defuzzifier: str = "centroid",
     resolution: int = DEFAULT_RESOLUTION,
+    input_width: float = 1.0,
 ) -> FuzzySystem:
     """The standard direct Mamdani FLC: e, ec -> normalised command ``u`` (MacVicar-Whelan table).
 
@@ -134,6 +155,8 @@ def standard_flc(
     defuzzifier : {"centroid", "height"}
     resolution : int
         Output grid points of the centroid.
+    input_width : float
+        Width of the input terms relative to the default (:func:`scaled_widths`).
 
     Returns
     -------
@@ -141,8 +164,8 @@ def standard_flc(
         Named ``"u"``.
     """
     return FuzzySystem(
-        seven_terms("e", e_universe),
-        seven_terms("ec", ec_universe),
+        seven_terms("e", e_universe, widths=scaled_widths(e_universe, input_width)),
+        seven_terms("ec", ec_universe, widths=scaled_widths(ec_universe, input_width)),
         seven_terms("u", out_universe),
         table=FLC_TABLE,
         defuzzifier=defuzzifier,

@@ -202,6 +202,13 @@ class Scenario(Config):
     guidance: Guidance = Guidance()
     disturbance: Disturbance = Disturbance()
     controllers: dict[str, ControllerFamily] = Field(default_factory=dict)
+    fuzzy_mf_width: float = Field(
+        1.0,
+        gt=0.5,
+        le=3.0,
+        description="Width of every fuzzy input membership function relative to the default (1: neighbours cross "
+        "at 0.5); the same for every family (FLC and FAPID).",
+    )
     stability_gate: Literal["require", "report"] = Field(
         "require",
         description="'require': refuse to run a controller the discrete-time gate finds unstable; 'report': run "
@@ -250,4 +257,4 @@ class Scenario(Config):
             if spec is None:
                 raise ConfigError(f"controllers.PID.{loop}", None, "the baseline must define every active loop")
             loops[loop] = spec
-        return Autopilot(**loops, theta_ref_limit_deg=fam.theta_ref_limit_deg)
+        return Autopilot(**loops, theta_ref_limit_deg=fam.theta_ref_limit_deg, mf_width=self.fuzzy_mf_width)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from auvtrack.control.spec import Autopilot
+from auvtrack.errors import ConfigError
 from auvtrack.fuzzy.compiled import empty_bank
 from auvtrack.model.actuators import ActuatorConfig, plane_gain
 from auvtrack.model.linearize import trim_inputs
@@ -115,7 +116,10 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
     if any(_uses_fuzzy(s.autopilot) for s in specs):
         from auvtrack.control.bank import default_bank
 
-        bank, edges = default_bank()
+        widths = {s.autopilot.mf_width for s in specs}
+        if len(widths) > 1:  # one bank serves the whole batch
+            raise ConfigError("mf_width", sorted(widths), "runs of one batch must share the fuzzy input widths")
+        bank, edges = default_bank(input_width=widths.pop())
     else:
         bank, edges = empty_bank(), {}
     ref_ids: dict[int, int] = {}
