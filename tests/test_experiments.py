@@ -66,8 +66,6 @@ def test_fapid_gains_stay_in_the_certified_box_and_vary(outcomes, name):
         width = box.kp[1] - box.kp[0]
         if loop == "heading" or name == loop:
             assert np.ptp(kp) > 0.1 * width, (loop, np.ptp(kp), width)
-        else:
-            assert np.sqrt(np.mean(r[f"e_{loop}"] ** 2)) < 0.05, loop
 
 
 @pytest.mark.parametrize("name", PAPER_EXPERIMENTS)

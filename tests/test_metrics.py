@@ -163,7 +163,10 @@ def test_iae_of_sine_over_a_period(omega, n):
 def test_iae_integrates_the_interpolant_across_a_sign_change():
     # Two triangles of area 0.5; the trapezoidal rule on |e| would give 2.
     assert M.iae([1.0, -1.0], [0.0, 2.0]) == pytest.approx(1.0, rel=1e-15)
-    assert M.control_effort([-3.0, -3.0, -3.0], [0.0, 0.5, 2.0]) == pytest.approx(6.0, rel=1e-15)
+    # an input is held from each sample to the next (zero-order hold, as the kernel applies it), the last sample
+    # for one more interval: 3 x 0.5 + 3 x 1.5 + 3 x 1.5
+    assert M.control_effort([-3.0, -3.0, -3.0], [0.0, 0.5, 2.0]) == pytest.approx(10.5, rel=1e-15)
+    assert M.control_effort([2.0, -1.0], [0.0, 1.0]) == pytest.approx(3.0, rel=1e-15)
 
 
 def test_ise_and_rmse_of_sine():

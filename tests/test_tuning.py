@@ -108,3 +108,12 @@ def test_shipped_flc_speed_stage_is_what_the_protocol_produces(speed_case):
     for name in ("ke", "kec", "ku"):
         assert float(f"{getattr(r.spec, name):.6g}") == ref[name], name
     assert f"# FLC speed: cost {r.cost:.6g}" in text
+
+
+def test_tuning_cases_start_from_the_papers_gains_not_from_the_librarys_tuned_pid():
+    """The protocol's starting point is fixed: rerunning it cannot depend on what it wrote last time."""
+    for loop, case in (("speed", tuning.tuning_case("speed")), ("depth", tuning.tuning_case("depth"))):
+        ap = case.runs[0].autopilot
+        assert (ap.speed.kp, ap.speed.ki, ap.speed.kd) == (100.0, 20.0, 0.0), loop
+        if loop == "depth":
+            assert (ap.depth.kp, ap.depth.ki, ap.depth.kd) == (2.0, 0.1, 1.0)

@@ -204,6 +204,11 @@ static inline double move(double actual, double target, double lag, double rate,
     return actual + clamp(step, -lim, lim);
 }
 
+static inline double abs_interval_integral(double a, double b, double h) {
+    if (a * b >= 0.0) return 0.5 * h * (fabs(a) + fabs(b));
+    return h * (a * a + b * b) / (2.0 * fabs(a - b));
+}
+
 static inline int diverged(const double *s) {
     for (int i = 0; i < 10; i++)
         if (!isfinite(s[i])) return 1;
@@ -231,6 +236,7 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
     act[0] = a[A_INIT_U]; act[1] = a[A_INIT_D]; act[2] = a[A_INIT_R];
     double wave_t0 = d[D_PHASE_REF] != 0.0 ? -1.0 : 0.0;
     double prev_u = act[0], prev_q = plane_gain(a, s[5]) * act[1], prev_r = act[2];
+    double prev_es = 0.0, prev_ed = 0.0, prev_ep = 0.0, prev_eh = 0.0;
     for (int64_t k = 0; k < n_steps; k++) {
         double t = (double)k * ts;
         const double *r = ref + k * N_REF;
@@ -280,10 +286,13 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
         acc[A_SSE + 1] += e_depth * e_depth;
         acc[A_SSE + 2] += e_pitch * e_pitch;
         acc[A_SSE + 3] += e_head * e_head;
-        acc[A_IAE + 0] += fabs(e_speed) * ts;
-        acc[A_IAE + 1] += fabs(e_depth) * ts;
-        acc[A_IAE + 2] += fabs(e_pitch) * ts;
-        acc[A_IAE + 3] += fabs(e_head) * ts;
+        if (k > 0) { /* exact integral of the linear interpolant between samples (auvtrack.integrals) */
+            acc[A_IAE + 0] += abs_interval_integral(prev_es, e_speed, ts);
+            acc[A_IAE + 1] += abs_interval_integral(prev_ed, e_depth, ts);
+            acc[A_IAE + 2] += abs_interval_integral(prev_ep, e_pitch, ts);
+            acc[A_IAE + 3] += abs_interval_integral(prev_eh, e_head, ts);
+        }
+        prev_es = e_speed; prev_ed = e_depth; prev_ep = e_pitch; prev_eh = e_head;
         acc[A_EFFORT + 0] += fabs(tau_u) * ts;
         acc[A_EFFORT + 1] += fabs(tau_q) * ts;
         acc[A_EFFORT + 2] += fabs(tau_r) * ts;

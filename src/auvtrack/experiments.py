@@ -93,19 +93,12 @@ def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[
             out["tau_effective"] = steps["effective_time_constant_mean"]
             out["overshoot"] = steps["overshoot_max"]
             out["settling_time"] = steps["settling_time_mean"]
-    limits = {
-        "tau_u": scenario.actuators.tau_u_max,
-        "tau_r": scenario.actuators.tau_r_max,
-    }
-    for name, limit in limits.items():
-        u = result[name]
-        if np.isfinite(u).all():
-            out[f"effort_{name}"] = float(metrics.control_effort(u, t))
-            out[f"saturated_{name}"] = float(metrics.saturation_fraction(u, limit))
-    delta = result["delta"]
-    if np.isfinite(delta).all():
-        out["effort_tau_q"] = float(metrics.control_effort(result["tau_q"], t))
-        out["saturated_plane"] = float(metrics.saturation_fraction(delta, np.radians(scenario.actuators.plane_max_deg)))
+    # actuator use: the kernel's accumulators (one definition; campaigns report the same numbers): the integral of
+    # |tau| as applied (zero-order hold, equal to metrics.control_effort of the recorded input), the fraction of
+    # samples whose command was saturated, and the total variation of the applied input
+    for name in ("tau_u", "tau_q", "tau_r"):
+        for kind in ("effort", "saturated", "total_variation"):
+            out[f"{kind}_{name}"] = result.summary[f"{kind}_{name}"]
     return out
 
 

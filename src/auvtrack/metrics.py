@@ -27,6 +27,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auvtrack.errors import ConfigError
+from auvtrack.integrals import abs_integral, held_abs_integral
 
 __all__ = [
     "TAU63_LEVEL",
@@ -151,18 +152,6 @@ def _out(x: Any) -> float | np.ndarray:
 def _trapz(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Trapezoidal integral of ``y`` (..., n) over ``t`` (n,) along the last axis."""
     return np.sum(0.5 * (y[..., 1:] + y[..., :-1]) * np.diff(t), axis=-1)
-
-
-def _abs_integral(e: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Exact integral of ``|e_hat|``, e_hat the linear interpolant of ``e`` (..., n) over ``t`` (n,)."""
-    a = e[..., :-1]
-    b = e[..., 1:]
-    h = np.diff(t)
-    same_sign = a * b >= 0
-    # On an interval where the interpolant crosses zero, |e_hat| is two triangles: h (a² + b²) / (2 |a - b|).
-    denom = np.where(same_sign, 1.0, np.abs(a - b))
-    crossing = h * (a * a + b * b) / (2.0 * denom)
-    return np.sum(np.where(same_sign, 0.5 * h * (np.abs(a) + np.abs(b)), crossing), axis=-1)
 
 
 def _signal_on(name: str, x: Any, t: np.ndarray, *, batch: bool = False) -> np.ndarray:
@@ -338,11 +327,15 @@ def iae(error: Any, t: Any) -> float | np.ndarray:
     """
     tt = _time(t)
     e = _signal_on("error", error, tt, batch=True)
-    return _out(_abs_integral(e, tt))
+    return _out(abs_integral(e, tt))
 
 
 def control_effort(u: Any, t: Any) -> float | np.ndarray:
-    """Control effort ``integral |u(t)| dt``, computed exactly as :func:`iae` does for the error.
+    """Control effort ``integral |u(t)| dt`` of an input held from each sample to the next (zero-order hold).
+
+    The kernel applies input sample k over ``[t_k, t_k + Ts)``, so this is the exact integral of what was applied
+    (:func:`auvtrack.integrals.held_abs_integral`; the last sample holds for one more interval), and it equals the
+    kernel's ``effort_*`` accumulators.
 
     Parameters
     ----------
@@ -358,7 +351,7 @@ def control_effort(u: Any, t: Any) -> float | np.ndarray:
     """
     tt = _time(t)
     uu = _signal_on("u", u, tt, batch=True)
-    return _out(_abs_integral(uu, tt))
+    return _out(held_abs_integral(uu, tt))
 
 
 def control_rms(u: Any, t: Any = None) -> float | np.ndarray:

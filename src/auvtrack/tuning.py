@@ -157,7 +157,10 @@ class TuningCase:
 
 def tuning_case(loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED) -> TuningCase:
     """Build the tuning case of ``loop`` (see module doc)."""
-    scenario = load_scenario(TUNING_CASES[loop])
+    # every active loop of the case takes the paper's printed gains (the pitch loop: the paper's per-degree inner
+    # loop); none falls back to the library's tuned PID, so the tuning never depends on its own previous output
+    active = load_scenario(TUNING_CASES[loop]).loops
+    scenario = load_scenario(TUNING_CASES[loop], {"compared_loops": [lp for lp in active if lp != "pitch"]})
     draws = tuple(draw_scenarios(scenario, n_draws, seed))
     runs = tuple(scenario_runs(sc, [PAPER_FAMILY], check_stability=False)[0] for sc in draws)
     case = TuningCase(loop, scenario, draws, runs, np.ones(n_draws))

@@ -71,10 +71,11 @@ def metric_names() -> list[str]:
     return [k for k in summarize_accumulators(np.zeros(N_ACC), 1.0) if k != "diverged"]
 
 
-def _metrics(acc_row: np.ndarray, ts: float) -> dict[str, Any]:
+def _metrics(acc_row: np.ndarray, ts: float, tracks_path: bool) -> dict[str, Any]:
     from auvtrack.sim.result import summarize_accumulators
 
-    return summarize_accumulators(acc_row, ts)
+    # without a reference path the position errors would be distances to the origin: NaN, as for a single run
+    return summarize_accumulators(acc_row, ts, tracks_path)
 
 
 # ------------------------------------------------------------------ the plan: base scenario and runs
@@ -259,7 +260,7 @@ def run_chunk(plan: CampaignPlan, chunk: int) -> Any:
             if i in errors:
                 m, diverged, invalid, err = nan_metrics, False, True, errors[i]
             else:
-                m = _metrics(acc[j], ts)
+                m = _metrics(acc[j], ts, specs[j].tracks_path)
                 diverged, invalid, err = bool(m["diverged"]), False, ""
                 j += 1
             rows.append({

@@ -42,6 +42,7 @@ from auvtrack.disturbance.waves import D_PHASE_REF, wave_acceleration, wave_phas
 from auvtrack.fuzzy.compiled import exact_work_size
 from auvtrack.guidance.paths import PATH_NONE, path_offset
 from auvtrack.guidance.pursuit import pursuit_heading
+from auvtrack.integrals import abs_interval_integral
 from auvtrack.model.actuators import (
     A_DELTA_MAX,
     A_INIT_D,
@@ -163,6 +164,7 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
     for i in range(acc.shape[0]):
         acc[i] = 0.0
     prev_u, prev_q, prev_r = act[0], plane_gain(a, s[5]) * act[1], act[2]
+    prev_es = prev_ed = prev_ep = prev_eh = 0.0  # the errors at the previous sample (for the IAE)
     for k in range(n_steps):
         t = k * ts
         r = ref[k]
@@ -216,10 +218,12 @@ def _simulate_core(s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_ev
         acc[A_SSE + 1] += e_depth * e_depth
         acc[A_SSE + 2] += e_pitch * e_pitch
         acc[A_SSE + 3] += e_head * e_head
-        acc[A_IAE + 0] += abs(e_speed) * ts
-        acc[A_IAE + 1] += abs(e_depth) * ts
-        acc[A_IAE + 2] += abs(e_pitch) * ts
-        acc[A_IAE + 3] += abs(e_head) * ts
+        if k > 0:  # the exact integral of the linear interpolant between samples, as metrics.iae
+            acc[A_IAE + 0] += abs_interval_integral(prev_es, e_speed, ts)
+            acc[A_IAE + 1] += abs_interval_integral(prev_ed, e_depth, ts)
+            acc[A_IAE + 2] += abs_interval_integral(prev_ep, e_pitch, ts)
+            acc[A_IAE + 3] += abs_interval_integral(prev_eh, e_head, ts)
+        prev_es, prev_ed, prev_ep, prev_eh = e_speed, e_depth, e_pitch, e_head
         acc[A_EFFORT + 0] += abs(tau_u) * ts
         acc[A_EFFORT + 1] += abs(tau_q) * ts
         acc[A_EFFORT + 2] += abs(tau_r) * ts
