@@ -18,5 +18,5 @@ def __getattr__(name: str) -> Any:
     if name in ("simulate", "simulate_all", "Result"):
         import importlib
 
-        return getattr(importlib.import_module("auvtrack.sim"), name)
+        return getattr(importlib.import_module("auvtrack.api"), name)
     raise AttributeError(f"module 'auvtrack' has no attribute {name!r}")

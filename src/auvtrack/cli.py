@@ -303,8 +303,8 @@ def certify(
 
     from auvtrack.control.gate import gate
     from auvtrack.scenarios.loader import load_scenario
+    from auvtrack.sim.build import sample_references
     from auvtrack.sim.limits import check_memory
-    from auvtrack.sim.runner import sample_references
 
     sc = load_scenario(scenario)
     check_memory(sc.simulation, 1, record=False, what="auvtrack certify")  # before sampling the references

@@ -33,8 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict, scenario_runs
+from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict
 from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.build import scenario_runs
 from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import run_batch_specs
 from auvtrack.stats import bootstrap_paired_difference

@@ -60,8 +60,9 @@ import numpy as np
 
 from auvtrack.comparison import TEST_SEED, DrawComparison, PairVerdict, compare_over_draws
 from auvtrack.errors import ConfigError
-from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario, scenario_runs
+from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.build import scenario_runs
 
 N_DRAWS = 12
 SEED = TEST_SEED  # the draws of the reported comparison

@@ -47,9 +47,10 @@ import numpy as np
 
 from auvtrack._version import __version__
 from auvtrack.campaign.spec import VEHICLE_GROUPS, Campaign, sample_run, spec_hash
+from auvtrack.disturbance.waves import Waves
 from auvtrack.errors import ConfigError
 from auvtrack.io import atomic_write, atomic_write_text, check_output_dir, output_path
-from auvtrack.scenarios.schema import Initial, Scenario, Waves
+from auvtrack.scenarios.schema import Initial, Scenario
 from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import RunSpec
 
@@ -146,7 +147,8 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
     the nominal vehicle (as for ``auvtrack run``); sampled perturbations are not checked (a destabilising one is
     what a campaign wants to see: it is recorded as diverged).
     """
-    from auvtrack.scenarios.loader import apply_overrides, scenario_runs
+    from auvtrack.scenarios.loader import apply_overrides
+    from auvtrack.sim.build import scenario_runs
 
     data = resolve_scenario_data(campaign)
     scenario = _scenario(data)
@@ -175,7 +177,7 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
 
 def plan_from_payload(payload: Mapping[str, Any]) -> CampaignPlan:
     """Rebuild a plan from :meth:`CampaignPlan.payload` (on a worker; the driver already checked stability)."""
-    from auvtrack.scenarios.loader import scenario_runs
+    from auvtrack.sim.build import scenario_runs
 
     campaign = Campaign(**payload["campaign"])
     scenario = _scenario(payload["scenario"])
@@ -195,7 +197,8 @@ def build_specs(plan: CampaignPlan, params: Mapping[str, float]) -> list[RunSpec
     Used for the campaign and, from the recorded parameters of a results row, to re-simulate a run. Raises
     :class:`ConfigError` if the parameters do not make a valid vehicle or scenario.
     """
-    from auvtrack.scenarios.loader import apply_overrides, scenario_runs
+    from auvtrack.scenarios.loader import apply_overrides
+    from auvtrack.sim.build import scenario_runs
 
     generic = {k.removeprefix("scenario."): v for k, v in params.items() if k.startswith("scenario.")}
     if generic:

@@ -1,5 +1,6 @@
-"""Environmental disturbances: sinusoidal wave accelerations."""
+"""Environmental disturbances: sinusoidal wave accelerations, and their configs."""
 
-from auvtrack.disturbance.waves import wave_accelerations
+from auvtrack.disturbance.config import Disturbance
+from auvtrack.disturbance.waves import Waves, wave_accelerations
 
-__all__ = ["wave_accelerations"]
+__all__ = ["Disturbance", "Waves", "wave_accelerations"]

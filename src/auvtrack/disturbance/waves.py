@@ -12,9 +12,13 @@ sample the kernel passes ``t0 < 0`` and the wave is off.
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from numba import njit
+from pydantic import Field
+
+from auvtrack.config import Config
 
 D_WAVE_ON, D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_X_MIN, D_X_MAX, D_PHASE_REF = range(9)
 N_DIST = 9
@@ -53,3 +57,31 @@ def wave_phase_reference(d, t0, t, x):
     if t0 < 0.0 and d[D_WAVE_ON] != 0.0 and d[D_X_MIN] <= x <= d[D_X_MAX]:
         return t
     return t0
+
+
+class Waves(Config):
+    """Sinusoidal surge/sway accelerations inside an x window (paper Section 5.6)."""
+
+    enabled: bool = False
+    amplitude_u: float = Field(0.3, ge=0, description="Surge acceleration amplitude A_u [m/s^2].")
+    amplitude_v: float = Field(0.5, ge=0, description="Sway acceleration amplitude A_v [m/s^2].")
+    frequency: float = Field(0.1, gt=0, description="Wave frequency f [Hz].")
+    phase_u_deg: float = 0.0
+    phase_v_deg: float = Field(90.0, description="Sway phase [deg]; the paper only says 'a phase difference'.")
+    x_min: float = Field(60.0, description="Window start [m].")
+    x_max: float = Field(120.0, description="Window end [m].")
+    phase_reference: Literal["window_entry", "time"] = Field(
+        "window_entry",
+        description="t = 0 of the wave phase: the first sample inside the window (every controller meets the "
+        "same wave), or absolute time (each vehicle meets the wave at the phase its arrival time gives).",
+    )
+
+    def pack(self) -> np.ndarray:
+        """Packed vector (N_DIST) for the kernel."""
+        d = np.zeros(N_DIST)
+        d[D_WAVE_ON] = 1.0 if self.enabled else 0.0
+        d[D_AU], d[D_AV], d[D_FREQ] = self.amplitude_u, self.amplitude_v, self.frequency
+        d[D_PHASE_U], d[D_PHASE_V] = math.radians(self.phase_u_deg), math.radians(self.phase_v_deg)
+        d[D_X_MIN], d[D_X_MAX] = self.x_min, self.x_max
+        d[D_PHASE_REF] = 1.0 if self.phase_reference == "window_entry" else 0.0
+        return d

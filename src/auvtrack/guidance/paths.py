@@ -2,15 +2,21 @@
 
 Kinds (``PATH_*`` codes): ``line`` y = y0; ``sinusoid`` y = y0 + A sin(2 pi (x - x0) / wavelength); ``pulse`` a square
 wave, y0 for the first half of every wavelength of x and y0 + A for the second. Before x0 the path continues
-straight at y0 (f(x) = f(x0)). See :class:`auvtrack.scenarios.references.Path`.
+straight at y0 (f(x) = f(x0)). :class:`Path` is the validated config of one path (``reference.path`` of a scenario),
+with the reference point that pursuit guidance heads for: it moves along x at ``speed`` from ``x0``, starting at
+``start`` seconds.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from numba import njit
+from pydantic import Field
+
+from auvtrack.config import Config
 
 PATH_NONE, PATH_LINE, PATH_SINUSOID, PATH_PULSE = 0, 1, 2, 3
 PATH_CODES = {"line": PATH_LINE, "sinusoid": PATH_SINUSOID, "pulse": PATH_PULSE}
@@ -43,3 +49,28 @@ def path_offsets(kind: int, x0: float, y0: float, amplitude: float, wavelength: 
     out = np.empty_like(flat)
     _offsets(int(kind), float(x0), float(y0), float(amplitude), float(wavelength), flat, out)
     return out.reshape(xa.shape)
+
+
+class Path(Config):
+    """A horizontal path y = f(x) with a reference point moving along x (see module doc)."""
+
+    kind: Literal["line", "sinusoid", "pulse"] = "line"
+    speed: float = Field(1.0, gt=0, description="Speed of the reference point along x [m/s].")
+    x0: float = Field(0.0, description="x of the reference point at the start [m].")
+    y0: float = Field(0.0, description="Lateral offset of the path [m].")
+    start: float = Field(0.0, ge=0, description="Time the reference point starts moving [s].")
+    amplitude: float = Field(0.0, description="Sinusoid amplitude or pulse height [m].")
+    wavelength: float = Field(100.0, gt=0, description="Period of the path along x [m].")
+
+    def y_of_x(self, x) -> np.ndarray:
+        """Lateral position f(x) [m] of the path at x [m] (the kernel computes the same compiled function)."""
+        return path_offsets(*self.pack(), x)
+
+    def pack(self) -> tuple[int, float, float, float, float]:
+        """``(kind code, x0, y0, amplitude, wavelength)`` as the kernel reads them."""
+        return PATH_CODES[self.kind], self.x0, self.y0, self.amplitude, self.wavelength
+
+    def point(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reference point (x_r, y_r) [m] at times t [s]."""
+        x = self.x0 + self.speed * np.maximum(np.asarray(t, dtype=float) - self.start, 0.0)
+        return x, self.y_of_x(x)

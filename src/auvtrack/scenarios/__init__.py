@@ -1,5 +1,7 @@
 """Scenarios as data: the paper's six experiments and the schema any scenario file follows."""
 
+from auvtrack.guidance.paths import Path
+from auvtrack.guidance.profiles import Profile
 from auvtrack.scenarios.loader import (
     PAPER_EXPERIMENTS,
     apply_overrides,
@@ -8,7 +10,6 @@ from auvtrack.scenarios.loader import (
     scenario_runs,
     shipped_scenarios,
 )
-from auvtrack.scenarios.references import Path, Profile
 from auvtrack.scenarios.schema import Scenario
 
 __all__ = [

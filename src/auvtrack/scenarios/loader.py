@@ -1,4 +1,4 @@
-"""Read scenario files (TOML), apply overrides, validate, and turn a scenario into runs.
+"""Read scenario files (TOML), apply overrides and validate them.
 
 A scenario is named ``paper/speed`` (a file shipped in the package) or given as a path. A file may name a
 controller library with ``controllers_from = "paper/controllers"`` (the default for the shipped files); its
@@ -6,6 +6,8 @@ controller library with ``controllers_from = "paper/controllers"`` (the default 
 
 Overrides are dotted assignments applied to the raw data before validation, e.g.
 ``{"simulation.duration": 50}`` or, from the CLI, ``--set simulation.duration=50``.
+
+A scenario becomes runs in the simulation layer below, :func:`auvtrack.sim.build.scenario_runs` (re-exported here).
 """
 
 from __future__ import annotations
@@ -15,17 +17,26 @@ import re
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
-
-import numpy as np
+from typing import Any
 
 from auvtrack.config import CliText, plain
 from auvtrack.errors import ConfigError
 from auvtrack.io import locate_data_file, read_toml_file
 from auvtrack.scenarios.schema import Scenario
+from auvtrack.sim.build import scenario_runs
 
-if TYPE_CHECKING:
-    from auvtrack.sim.runner import RunSpec
+__all__ = [
+    "LIBRARY_KEYS",
+    "PAPER_EXPERIMENTS",
+    "apply_overrides",
+    "load_scenario",
+    "merge_controller_library",
+    "parse_override",
+    "read_toml",
+    "scenario_from_dict",
+    "scenario_runs",
+    "shipped_scenarios",
+]
 
 PAPER_EXPERIMENTS = ("speed", "depth", "horizontal", "comprehensive", "added_mass", "waves")
 
@@ -173,46 +184,3 @@ def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     """Read, override and validate a scenario file (path or shipped name such as ``"paper/speed"``)."""
     data, _ = read_toml(source)
     return scenario_from_dict(apply_overrides(data, overrides))
-
-
-def scenario_runs(
-    scenario: Scenario, controllers: Iterable[str] | None = None, *, check_stability: bool = True
-) -> list[RunSpec]:
-    """One :class:`RunSpec` per compared controller (all sharing the same references).
-
-    With ``check_stability`` (default) every PID/FAPID loop must pass the exact vertex test of its reachable
-    gains (:func:`auvtrack.control.certification.require_stable`), else :class:`ConfigError`.
-    """
-    from auvtrack.sim.runner import RunSpec, sample_references  # not at the top: sim.runner imports the schema
-
-    names = list(controllers) if controllers is not None else list(scenario.compare)
-    reference = sample_references(scenario.reference, scenario.simulation)
-    plant, nominal = scenario.vehicle.build(), scenario.vehicle.nominal()
-    if check_stability and scenario.stability_gate == "require":
-        from auvtrack.control.certification import require_stable
-
-        cruise = float(np.max(np.abs(reference[:, 0]))) or 1.0
-        for name in names:
-            # the gains were designed for the nominal vehicle: that is what they must be stable for
-            require_stable(
-                scenario.autopilot(name), nominal, speed=cruise, where=f"controllers.{name}",
-                actuators=scenario.actuators, sample_time=scenario.simulation.sample_time,
-            )  # fmt: skip
-    x0 = scenario.initial.vector()
-    return [
-        RunSpec(
-            label=name,
-            plant=plant,
-            model=nominal,
-            actuators=scenario.actuators,
-            autopilot=scenario.autopilot(name),
-            x0=x0,
-            reference=reference,
-            waves=scenario.disturbance.waves,
-            guidance=scenario.guidance,
-            config={"scenario": scenario.name, "controller": name, "vehicle": plant.model_dump()},
-            path=scenario.reference.path,
-            start=scenario.initial.start,
-        )
-        for name in names
-    ]

@@ -18,52 +18,36 @@ from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from auvtrack.config import Config
 from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
-from auvtrack.disturbance.waves import (
-    D_AU,
-    D_AV,
-    D_FREQ,
-    D_PHASE_REF,
-    D_PHASE_U,
-    D_PHASE_V,
-    D_WAVE_ON,
-    D_X_MAX,
-    D_X_MIN,
-    N_DIST,
-)
+from auvtrack.disturbance.config import Disturbance
+from auvtrack.disturbance.waves import Waves
 from auvtrack.errors import ConfigError
+from auvtrack.guidance.config import Guidance
+from auvtrack.guidance.paths import Path
+from auvtrack.guidance.profiles import Profile
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.dynamics import STATE_NAMES
 from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
-from auvtrack.scenarios.references import Path, Profile
+from auvtrack.sim.config import Simulation
+
+# composed here, declared beside their code; importable from this module as before
+__all__ = [
+    "METRICS",
+    "ControllerFamily",
+    "Disturbance",
+    "Guidance",
+    "Initial",
+    "LoopName",
+    "Path",
+    "Profile",
+    "References",
+    "Scenario",
+    "Simulation",
+    "VehicleSpec",
+    "Waves",
+]
 
 LoopName = Literal["speed", "depth", "pitch", "heading"]
 METRICS = ("speed", "depth", "heading", "cross_track", "position", "tracking_3d")
-
-
-class Simulation(Config):
-    """Time settings. Defaults: 20 Hz control, 2 RK4 substeps (h = 25 ms).
-
-    The fastest closed-loop mode of the paper's loops is about 2 rad/s (DFFL omega_n), so h * |lambda| <= 0.05 and
-    RK4's local error is negligible (see tests/test_integrator.py); 20 Hz is a common AUV autopilot rate.
-    """
-
-    duration: float = Field(100.0, gt=0, description="Simulated time [s].")
-    sample_time: float = Field(0.05, gt=0, le=1.0, description="Controller sample time Ts [s].")
-    substeps: int = Field(2, ge=1, le=100, description="RK4 steps per controller sample.")
-    record_every: int = Field(1, ge=1, description="Record one sample in this many.")
-
-    @model_validator(mode="after")
-    def _one_sample(self) -> Simulation:
-        if self.duration < self.sample_time:  # a run needs at least one controller sample
-            raise ConfigError(
-                "duration", self.duration, f"must be >= simulation.sample_time = {self.sample_time:g} s (one sample)"
-            )
-        return self
-
-    @property
-    def n_steps(self) -> int:
-        """Number of controller samples."""
-        return round(self.duration / self.sample_time)
 
 
 class VehicleSpec(Config):
@@ -128,47 +112,6 @@ class References(Config):
     heading_deg: Profile = Profile(kind="constant", value=0.0)
     pitch_deg: Profile = Profile(kind="constant", value=0.0)
     path: Path | None = None
-
-
-class Guidance(Config):
-    """Heading reference: pursuit of the path's reference point, or the heading profile."""
-
-    mode: Literal["none", "pursuit"] = "none"
-    min_distance: float = Field(0.5, gt=0, description="Hold the heading reference nearer than this [m].")
-
-
-class Waves(Config):
-    """Sinusoidal surge/sway accelerations inside an x window (paper Section 5.6)."""
-
-    enabled: bool = False
-    amplitude_u: float = Field(0.3, ge=0, description="Surge acceleration amplitude A_u [m/s^2].")
-    amplitude_v: float = Field(0.5, ge=0, description="Sway acceleration amplitude A_v [m/s^2].")
-    frequency: float = Field(0.1, gt=0, description="Wave frequency f [Hz].")
-    phase_u_deg: float = 0.0
-    phase_v_deg: float = Field(90.0, description="Sway phase [deg]; the paper only says 'a phase difference'.")
-    x_min: float = Field(60.0, description="Window start [m].")
-    x_max: float = Field(120.0, description="Window end [m].")
-    phase_reference: Literal["window_entry", "time"] = Field(
-        "window_entry",
-        description="t = 0 of the wave phase: the first sample inside the window (every controller meets the "
-        "same wave), or absolute time (each vehicle meets the wave at the phase its arrival time gives).",
-    )
-
-    def pack(self) -> np.ndarray:
-        """Packed vector (N_DIST) for the kernel."""
-        d = np.zeros(N_DIST)
-        d[D_WAVE_ON] = 1.0 if self.enabled else 0.0
-        d[D_AU], d[D_AV], d[D_FREQ] = self.amplitude_u, self.amplitude_v, self.frequency
-        d[D_PHASE_U], d[D_PHASE_V] = math.radians(self.phase_u_deg), math.radians(self.phase_v_deg)
-        d[D_X_MIN], d[D_X_MAX] = self.x_min, self.x_max
-        d[D_PHASE_REF] = 1.0 if self.phase_reference == "window_entry" else 0.0
-        return d
-
-
-class Disturbance(Config):
-    """All disturbances of a scenario."""
-
-    waves: Waves = Waves()
 
 
 class ControllerFamily(Config):

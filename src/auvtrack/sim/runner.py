@@ -1,7 +1,8 @@
 """Build the kernel's arrays from validated configs, run the batch, and label what comes back.
 
 :class:`RunSpec` is one fully specified closed-loop run. :func:`run_batch_specs` packs any number of them (each
-with its own vehicle, gains, references and initial state) into one call of the compiled kernel.
+with its own vehicle, gains, references and initial state) into one call of the compiled kernel. A scenario becomes
+runs in :mod:`auvtrack.sim.build`.
 """
 
 from __future__ import annotations
@@ -14,48 +15,18 @@ from typing import Any
 import numpy as np
 
 from auvtrack.control.spec import Autopilot
+from auvtrack.disturbance.waves import Waves
 from auvtrack.errors import ConfigError
 from auvtrack.fuzzy.compiled import empty_bank
+from auvtrack.guidance.config import Guidance
+from auvtrack.guidance.paths import Path
 from auvtrack.model.actuators import ActuatorConfig, plane_gain
 from auvtrack.model.linearize import trim_inputs
 from auvtrack.model.params import VehicleParams
-from auvtrack.scenarios.references import Path
-from auvtrack.scenarios.schema import Guidance, References, Simulation, Waves
-from auvtrack.sim.kernel import (
-    G_MIN_DIST,
-    G_MODE,
-    G_PATH_KIND,
-    G_PATH_WL,
-    GUIDE_NONE,
-    GUIDE_PURSUIT,
-    N_ACC,
-    N_GUID,
-    N_REF,
-    N_SIG,
-    R_PSI,
-    R_THETA,
-    R_U,
-    R_X,
-    R_Y,
-    R_Z,
-    run_batch,
-)
+from auvtrack.sim.config import Simulation
+from auvtrack.sim.kernel import N_ACC, N_SIG, run_batch
 from auvtrack.sim.limits import check_memory
 from auvtrack.sim.result import Result, summarize_accumulators
-
-
-def sample_references(refs: References, sim: Simulation) -> np.ndarray:
-    """The (n_steps, N_REF) reference array at the sample times (SI units, radians)."""
-    t = np.arange(sim.n_steps) * sim.sample_time
-    out = np.zeros((sim.n_steps, N_REF))
-    ts = sim.sample_time
-    out[:, R_U] = refs.speed.sample(t, ts)
-    out[:, R_Z] = refs.depth.sample(t, ts)
-    out[:, R_PSI] = np.radians(refs.heading_deg.sample(t, ts))
-    out[:, R_THETA] = np.radians(refs.pitch_deg.sample(t, ts))
-    if refs.path is not None:
-        out[:, R_X], out[:, R_Y] = refs.path.point(t)
-    return out
 
 
 @dataclass(frozen=True)
@@ -131,12 +102,6 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
             ref_ids[key] = len(stack)
             stack.append(np.asarray(s.reference, dtype=float))
         ref_idx[i] = ref_ids[key]
-    guid = np.zeros((n, N_GUID))
-    for i, s in enumerate(specs):
-        guid[i, G_MODE] = GUIDE_PURSUIT if s.guidance.mode == "pursuit" else GUIDE_NONE
-        guid[i, G_MIN_DIST] = s.guidance.min_distance
-        if s.path is not None:
-            guid[i, G_PATH_KIND : G_PATH_WL + 1] = s.path.pack()
     starts = [start_state(s) for s in specs]
     return dict(
         x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
@@ -148,7 +113,7 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
         refs=np.stack(stack),
         ref_idx=ref_idx,
         dist=np.stack([s.waves.pack() for s in specs]),
-        guid=guid,
+        guid=np.stack([s.guidance.pack(s.path) for s in specs]),
     )
 
 

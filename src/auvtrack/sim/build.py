@@ -1,0 +1,96 @@
+"""Turn a validated scenario into runs: sampled references, the stability gate, one :class:`RunSpec` per controller.
+
+This is the simulation layer's view of a scenario: it reads a :class:`auvtrack.scenarios.schema.Scenario` (typed
+here only for the type checker, so that ``sim`` never imports the scenario layer above it) and hands the runner
+plain configs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from auvtrack.sim.config import Simulation
+from auvtrack.sim.kernel import N_REF, R_PSI, R_THETA, R_U, R_X, R_Y, R_Z
+from auvtrack.sim.runner import RunSpec
+
+if TYPE_CHECKING:
+    from auvtrack.scenarios.schema import References, Scenario
+
+
+def sample_references(refs: References, sim: Simulation) -> np.ndarray:
+    """The reference array at the controller's sample times.
+
+    Parameters
+    ----------
+    refs : References
+        The scenario's set-point profiles and optional horizontal path.
+    sim : Simulation
+        Time settings (number of samples and sample time).
+
+    Returns
+    -------
+    (n_steps, N_REF) array
+        References in kernel order, SI units and radians.
+    """
+    t = np.arange(sim.n_steps) * sim.sample_time
+    out = np.zeros((sim.n_steps, N_REF))
+    ts = sim.sample_time
+    out[:, R_U] = refs.speed.sample(t, ts)
+    out[:, R_Z] = refs.depth.sample(t, ts)
+    out[:, R_PSI] = np.radians(refs.heading_deg.sample(t, ts))
+    out[:, R_THETA] = np.radians(refs.pitch_deg.sample(t, ts))
+    if refs.path is not None:
+        out[:, R_X], out[:, R_Y] = refs.path.point(t)
+    return out
+
+
+def scenario_runs(
+    scenario: Scenario, controllers: Iterable[str] | None = None, *, check_stability: bool = True
+) -> list[RunSpec]:
+    """One :class:`RunSpec` per compared controller, all sharing the same references.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    controllers : iterable of str, optional
+        Controller families to run (default: the scenario's ``compare`` list).
+    check_stability : bool
+        With ``True`` (default) and ``stability_gate = "require"``, every PID/FAPID loop must pass the exact vertex
+        test of its reachable gains on the nominal vehicle
+        (:func:`auvtrack.control.certification.require_stable`), else :class:`auvtrack.errors.ConfigError`.
+    """
+    names = list(controllers) if controllers is not None else list(scenario.compare)
+    reference = sample_references(scenario.reference, scenario.simulation)
+    plant, nominal = scenario.vehicle.build(), scenario.vehicle.nominal()
+    if check_stability and scenario.stability_gate == "require":
+        from auvtrack.control.certification import require_stable  # loaded only when a gate runs
+
+        cruise = float(np.max(np.abs(reference[:, 0]))) or 1.0
+        for name in names:
+            # the gains were designed for the nominal vehicle: that is what they must be stable for
+            require_stable(
+                scenario.autopilot(name), nominal, speed=cruise, where=f"controllers.{name}",
+                actuators=scenario.actuators, sample_time=scenario.simulation.sample_time,
+            )  # fmt: skip
+    x0 = scenario.initial.vector()
+    return [
+        RunSpec(
+            label=name,
+            plant=plant,
+            model=nominal,
+            actuators=scenario.actuators,
+            autopilot=scenario.autopilot(name),
+            x0=x0,
+            reference=reference,
+            waves=scenario.disturbance.waves,
+            guidance=scenario.guidance,
+            config={"scenario": scenario.name, "controller": name, "vehicle": plant.model_dump()},
+            path=scenario.reference.path,
+            start=scenario.initial.start,
+        )
+        for name in names
+    ]
