@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-import auvtrack.scenarios  # noqa: F401  (first: auvtrack.sim.runner and the scenarios import each other)
 from benchmarks.timing import best_time
 
 SOURCE = Path(__file__).with_name("c_reference") / "closed_loop.c"

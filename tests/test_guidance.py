@@ -83,17 +83,6 @@ def test_heading_error_wraps_and_the_vehicle_turns_the_short_way(psi0, target, s
     assert psi.min() > lo - 0.5 * abs(short) - 1.0 and psi.max() < hi + 0.5 * abs(short) + 1.0
 
 
-def test_guidance_row_layout_is_the_one_the_kernel_reads():
-    # the row's fields are declared in auvtrack.guidance.config; sim/kernel.py still spells them out until it
-    # imports them from there (issue 10), so the two must agree field by field
-    from auvtrack.guidance import config as gc
-    from auvtrack.sim import kernel
-
-    names = ["G_MODE", "G_MIN_DIST", "G_PATH_KIND", "G_PATH_X0", "G_PATH_Y0", "G_PATH_AMP", "G_PATH_WL", "N_GUID"]
-    names += ["GUIDE_NONE", "GUIDE_PURSUIT"]
-    assert {n: getattr(kernel, n) for n in names} == {n: getattr(gc, n) for n in names}
-
-
 def test_every_guidance_mode_has_a_kernel_code_and_packs_its_row():
     from typing import get_args
 

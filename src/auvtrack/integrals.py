@@ -18,6 +18,18 @@ def abs_interval_integral(a, b, h):
 
     The trapezoid ``h (|a| + |b|) / 2`` where ``e`` keeps its sign; two triangles ``h (a² + b²) / (2 |a - b|)`` where
     it crosses zero.
+
+    Parameters
+    ----------
+    a, b : float
+        The signal at the start and the end of the interval [unit].
+    h : float
+        Length of the interval [s].
+
+    Returns
+    -------
+    float
+        The integral [unit s], >= 0.
     """
     if a * b >= 0.0:
         return 0.5 * h * (abs(a) + abs(b))
@@ -34,7 +46,20 @@ def _abs_integral_rows(e, h, out):
 
 
 def abs_integral(e: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Exact integral of the absolute piecewise-linear interpolant of ``e`` (..., n) over times ``t`` (n,) [s]."""
+    """Exact integral of the absolute piecewise-linear interpolant of a sampled signal.
+
+    Parameters
+    ----------
+    e : ndarray, shape (..., n)
+        Samples [unit], n >= 2.
+    t : ndarray, shape (n,)
+        Sample times [s], increasing.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The integral [unit s] of each row.
+    """
     e = np.asarray(e, dtype=float)
     rows = np.ascontiguousarray(e.reshape(-1, e.shape[-1]))
     out = np.empty(rows.shape[0])
@@ -43,10 +68,22 @@ def abs_integral(e: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def held_abs_integral(u: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Integral of ``|u(t)|`` for an input held from each sample to the next (zero-order hold) [unit s].
+    """Integral of ``|u(t)|`` for an input held from each sample to the next (zero-order hold).
 
     Sample k holds over ``[t_k, t_{k+1})``; the last sample holds for one more interval of the same length, as the
-    kernel applies it over its last sample. ``u`` (..., n), ``t`` (n,) with n >= 2.
+    kernel applies it over its last sample.
+
+    Parameters
+    ----------
+    u : ndarray, shape (..., n)
+        Input samples [unit], n >= 2.
+    t : ndarray, shape (n,)
+        Sample times [s], increasing.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The integral [unit s] of each row.
     """
     u = np.abs(np.asarray(u, dtype=float))
     h = np.diff(np.asarray(t, dtype=float))

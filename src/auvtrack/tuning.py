@@ -173,6 +173,20 @@ def max_overshoot(result, metric: str, sample_time: float) -> float:
 
     As :mod:`auvtrack.experiments` measures it: the initial state is prepended as the value before t = 0, so a
     first set-point away from the start counts as a step.
+
+    Parameters
+    ----------
+    result : Result
+        A recorded run.
+    metric : {"speed", "depth"}
+        Which set-point channel (u or z).
+    sample_time : float
+        Spacing of the recorded samples [s].
+
+    Returns
+    -------
+    float
+        The largest overshoot over the steps, as a fraction of the step (0: none).
     """
     from auvtrack import metrics
 

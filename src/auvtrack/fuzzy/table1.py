@@ -74,6 +74,18 @@ def scaled_widths(universe: tuple[float, float], scale: float) -> list[float] | 
     neighbouring centres are ``scale = 1``), the end Gaussians ``scale`` times their default sigma. Wider terms
     (scale > 1) overlap more and give a smoother, flatter surface; narrower ones (0.5 < scale < 1) a steeper one.
     Below 0.5 the triangles no longer cover the universe.
+
+    Parameters
+    ----------
+    universe : tuple of float (lo, hi)
+        Universe of the variable (normalised units).
+    scale : float
+        Width relative to the default, > 0.5.
+
+    Returns
+    -------
+    list of 7 float, or None
+        The ``widths`` argument of :func:`~auvtrack.fuzzy.variable.seven_terms` (None: the defaults).
     """
     if scale == 1.0:
         return None

@@ -40,6 +40,16 @@ from auvtrack.control.laws import (
 )
 from auvtrack.disturbance.waves import D_PHASE_REF, wave_acceleration, wave_phase_reference
 from auvtrack.fuzzy.compiled import exact_work_size
+from auvtrack.guidance.config import (  # the guidance row, declared beside the guidance config
+    G_MIN_DIST,
+    G_MODE,
+    G_PATH_AMP,
+    G_PATH_KIND,
+    G_PATH_WL,
+    G_PATH_X0,
+    G_PATH_Y0,
+    GUIDE_PURSUIT,
+)
 from auvtrack.guidance.paths import PATH_NONE, path_offset
 from auvtrack.guidance.pursuit import pursuit_heading
 from auvtrack.integrals import abs_interval_integral
@@ -63,11 +73,6 @@ LOOP_NAMES = ("speed", "depth", "pitch", "heading")
 R_U, R_Z, R_X, R_Y, R_PSI, R_THETA = range(6)
 N_REF = 6
 REF_NAMES = ("u_ref", "z_ref", "x_ref", "y_ref", "psi_ref_input", "theta_ref_input")
-
-# guidance row: mode, hold distance, and the path y = f(x) (for the cross-track metrics; PATH_NONE if none)
-G_MODE, G_MIN_DIST, G_PATH_KIND, G_PATH_X0, G_PATH_Y0, G_PATH_AMP, G_PATH_WL = range(7)
-N_GUID = 7
-GUIDE_NONE, GUIDE_PURSUIT = 0, 1
 
 # recorded signals (last axis of rec_sig)
 (SG_TAU_U, SG_TAU_Q, SG_TAU_R, SG_DELTA, SG_U_REF, SG_Z_REF, SG_THETA_REF, SG_PSI_REF, SG_X_REF, SG_Y_REF,
