@@ -72,9 +72,10 @@ def _check_layout(lib: ctypes.CDLL) -> None:
     """The C file's packed-array sizes must be the package's."""
     from auvtrack.control.laws import N_CP, N_CS
     from auvtrack.disturbance.waves import N_DIST
+    from auvtrack.guidance.config import N_GUID
     from auvtrack.model.actuators import N_ACT
     from auvtrack.model.params import N_PARAMS
-    from auvtrack.sim.kernel import N_ACC, N_GUID, N_REF
+    from auvtrack.sim.kernel import N_ACC, N_REF
 
     out = np.zeros(8, dtype=np.int64)
     lib.cl_layout(out.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)))
