@@ -4,7 +4,9 @@
   loops, packed for the compiled kernel (:mod:`auvtrack.control.laws`, :mod:`auvtrack.control.dffl`);
 * :mod:`auvtrack.control.stability`: exact Routh-Hurwitz tests, gain-box vertex checks, common Lyapunov
   functions, the paper's Theorem-1 set for comparison (loaded on first use: it imports cvxpy);
-* :func:`certify_autopilot` / :func:`require_stable`: certificates of a whole autopilot.
+* :func:`certify_autopilot` / :func:`require_stable`: certificates of a whole autopilot; :mod:`auvtrack.control.gate`:
+  the discrete-time gate on the simulated plant for every family;
+* :class:`LoopController`: one loop's compiled law stepped by hand, ``init()`` / ``step(state, ...)``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ __all__ = [
     "LOOPS",
     "Autopilot",
     "GainBounds",
+    "LoopController",
     "LoopSpec",
     "certify_autopilot",
     "require_stable",
@@ -29,6 +32,8 @@ def __getattr__(name: str) -> Any:
 
     if name == "stability":
         return importlib.import_module("auvtrack.control.stability")
+    if name == "LoopController":  # loads the fuzzy bank and numba: not on `import auvtrack.control`
+        return importlib.import_module("auvtrack.control.stepper").LoopController
     if name in ("certify_autopilot", "require_stable"):
         return getattr(importlib.import_module("auvtrack.control.certification"), name)
     raise AttributeError(f"module 'auvtrack.control' has no attribute {name!r}")
