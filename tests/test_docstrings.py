@@ -88,17 +88,6 @@ ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
 # 2. Backlog: modules this change could edit but whose missing summaries / Parameters sections were not written
 #    yet (issue 10 repaired the orphaned lines everywhere and completed auvtrack.fuzzy first). Shrink, never grow.
 ALLOW_BACKLOG: dict[str, set[str]] = {
-    "fuzzy/bank.py": {"table_nodes"},
-    "fuzzy/compiled.py": {
-        "eval_exact",
-        "eval_exact_many",
-        "eval_table",
-        "eval_table_many",
-        "fuzzy_eval",
-        "fuzzy_eval_into",
-        "mf_value",
-    },
-    "fuzzy/variable.py": {"LinguisticVariable.from_dict", "LinguisticVariable.index"},
     "campaign/report.py": {
         "load_results",
         "parameters_of",

@@ -83,7 +83,22 @@ def _pack(systems: Sequence[FuzzySystem], n_table: int) -> FuzzyBank:
 
 
 def table_nodes(bank: FuzzyBank, s: int, table_size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Node coordinates (e_nodes, ec_nodes), each shape (table_size,), of system ``s``'s lookup table."""
+    """Node coordinates (e_nodes, ec_nodes), each shape (table_size,), of system ``s``'s lookup table.
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    table_size : int
+        Number of nodes per input axis (GT).
+
+    Returns
+    -------
+    e_nodes, ec_nodes : ndarray, shape (table_size,)
+        Evenly spaced nodes over ``bank.in_range[s]``, in the input variables' units.
+    """
     (e0, e1), (c0, c1) = bank.in_range[s]
     return np.linspace(e0, e1, table_size), np.linspace(c0, c1, table_size)
 

@@ -78,7 +78,20 @@ class FuzzyBank(NamedTuple):
 
 @njit(cache=True, inline="always")
 def mf_value(p, x):
-    """Membership degree of ``x`` for the packed function ``p = [code, p1, p2, p3, p4]``."""
+    """Membership degree of ``x`` for the packed function ``p = [code, p1, p2, p3, p4]``.
+
+    Parameters
+    ----------
+    p : ndarray, shape (5,)
+        Packed membership function ``[type_code, p1, p2, p3, p4]`` (codes in the module doc), float64.
+    x : float
+        Value, in the variable's units.
+
+    Returns
+    -------
+    float
+        Membership degree in [0, 1] [-].
+    """
     code = int(p[0])
     if code == MF_TRIANGLE:
         a, b, c = p[1], p[2], p[3]
@@ -206,14 +219,44 @@ def exact_work_size(bank):
 
 @njit(cache=True)
 def eval_exact(bank, s, e, ec):
-    """Exact Mamdani output of system ``s`` of the bank at inputs (e, ec) (clamped into the universes)."""
+    """Exact Mamdani output of system ``s`` of the bank at inputs (e, ec) (clamped into the universes).
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    e, ec : float
+        Inputs (error and error rate), in the input variables' units; clamped into ``bank.in_range[s]``.
+
+    Returns
+    -------
+    float
+        Crisp output in the output variable's units.
+    """
     work = np.empty(3 * MAX_TERMS + bank.out_grid.shape[1])
     return _eval_exact_core(bank, s, e, ec, work)
 
 
 @njit(cache=True, inline="always")
 def eval_table(bank, s, e, ec):
-    """Bilinear interpolation of system ``s`` in its lookup table (inputs clamped into the universes)."""
+    """Bilinear interpolation of system ``s`` in its lookup table (inputs clamped into the universes).
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    e, ec : float
+        Inputs (error and error rate), in the input variables' units; clamped into ``bank.in_range[s]``.
+
+    Returns
+    -------
+    float
+        Crisp output in the output variable's units.
+    """
     tab = bank.tables[s]
     n = tab.shape[0]
     e0, e1 = bank.in_range[s, 0, 0], bank.in_range[s, 0, 1]
@@ -231,7 +274,24 @@ def eval_table(bank, s, e, ec):
 
 @njit(cache=True, inline="always")
 def fuzzy_eval(bank, s, e, ec, use_table):
-    """Output of system ``s``: the table path if ``use_table`` else the exact path."""
+    """Output of system ``s``: the table path if ``use_table`` else the exact path.
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    e, ec : float
+        Inputs (error and error rate), in the input variables' units; clamped into ``bank.in_range[s]``.
+    use_table : bool
+        Interpolate in the lookup table (``bank.tables``) instead of the exact inference.
+
+    Returns
+    -------
+    float
+        Crisp output in the output variable's units.
+    """
     if use_table:
         return eval_table(bank, s, e, ec)
     return eval_exact(bank, s, e, ec)
@@ -239,7 +299,26 @@ def fuzzy_eval(bank, s, e, ec, use_table):
 
 @njit(cache=True, inline="always")
 def fuzzy_eval_into(bank, s, e, ec, use_table, work):
-    """:func:`fuzzy_eval` with ``work`` (float64, >= ``exact_work_size(bank)``) as the exact path's scratch."""
+    """:func:`fuzzy_eval` with ``work`` (float64, >= ``exact_work_size(bank)``) as the exact path's scratch.
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    e, ec : float
+        Inputs (error and error rate), in the input variables' units; clamped into ``bank.in_range[s]``.
+    use_table : bool
+        Interpolate in the lookup table (``bank.tables``) instead of the exact inference.
+    work : ndarray, shape (>= exact_work_size(bank),)
+        Float64 scratch for the exact path (contents overwritten); unused by the table path.
+
+    Returns
+    -------
+    float
+        Crisp output in the output variable's units.
+    """
     if use_table:
         return eval_table(bank, s, e, ec)
     return _eval_exact_core(bank, s, e, ec, work)
@@ -247,7 +326,19 @@ def fuzzy_eval_into(bank, s, e, ec, use_table, work):
 
 @njit(cache=True)
 def eval_exact_many(bank, s, e, ec, out):
-    """Exact outputs of system ``s`` for arrays of inputs (1-D, same length), written into ``out``."""
+    """Exact outputs of system ``s`` for arrays of inputs (1-D, same length), written into ``out``.
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    e, ec : ndarray, shape (n,)
+        Inputs (error and error rate), in the input variables' units; clamped into ``bank.in_range[s]``.
+    out : ndarray, shape (n,)
+        Output array, overwritten with the outputs in the output variable's units.
+    """
     work = np.empty(3 * MAX_TERMS + bank.out_grid.shape[1])
     for n in range(e.shape[0]):
         out[n] = _eval_exact_core(bank, s, e[n], ec[n], work)
@@ -255,7 +346,19 @@ def eval_exact_many(bank, s, e, ec, out):
 
 @njit(cache=True)
 def eval_table_many(bank, s, e, ec, out):
-    """Table outputs of system ``s`` for arrays of inputs (1-D, same length), written into ``out``."""
+    """Table outputs of system ``s`` for arrays of inputs (1-D, same length), written into ``out``.
+
+    Parameters
+    ----------
+    bank : FuzzyBank
+        The compiled systems.
+    s : int
+        Index of the system in the bank, ``0 <= s < S``.
+    e, ec : ndarray, shape (n,)
+        Inputs (error and error rate), in the input variables' units; clamped into ``bank.in_range[s]``.
+    out : ndarray, shape (n,)
+        Output array, overwritten with the outputs in the output variable's units.
+    """
     for n in range(e.shape[0]):
         out[n] = eval_table(bank, s, e[n], ec[n])
 

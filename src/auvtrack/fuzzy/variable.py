@@ -74,7 +74,20 @@ class LinguisticVariable:
         return tuple(self.terms)
 
     def index(self, term: str, field: str = "term") -> int:
-        """Index of term ``term``; raises ConfigError naming ``field`` if unknown."""
+        """Index of term ``term``; raises ConfigError naming ``field`` if unknown.
+
+        Parameters
+        ----------
+        term : str
+            Term name.
+        field : str
+            Config field named in the error message.
+
+        Returns
+        -------
+        int
+            Position of the term in :attr:`term_names`.
+        """
         try:
             return self.term_names.index(term)
         except ValueError:
@@ -107,7 +120,20 @@ class LinguisticVariable:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], field: str = "variable") -> LinguisticVariable:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : dict
+            ``{"name", "universe": [lo, hi], "terms": [{"name", "type", "params"}, ...]}``.
+        field : str
+            Config field named in error messages.
+
+        Raises
+        ------
+        ConfigError
+            If ``d`` is not a dict with keys ``name``, ``universe`` and ``terms``, or a term is malformed.
+        """
         if not isinstance(d, dict) or "name" not in d or "universe" not in d or "terms" not in d:
             raise ConfigError(field, d, "must be a dict with keys name, universe, terms")
         terms: dict[str, MembershipFunction] = {}
