@@ -116,8 +116,6 @@ ALLOW_BACKLOG: dict[str, set[str]] = {
     },
     "campaign/spec.py": {"campaign_from_dict", "flatten", "load_campaign", "sample_run", "sample_table", "spec_hash"},
     "cli_campaign.py": {"campaign_command"},
-    "control/certification.py": {"certify_autopilot", "require_stable"},
-    "control/dffl.py": {"dffl_pitch", "dffl_surge", "dffl_yaw"},
     "control/gate.py": {
         "ClosedLoop.simulate",
         "ClosedLoop.start_state",
@@ -133,10 +131,6 @@ ALLOW_BACKLOG: dict[str, set[str]] = {
         "scheduled_gains",
         "scheduled_gains_into",
     },
-    "disturbance/waves.py": {"wave_acceleration", "wave_accelerations", "wave_phase_reference"},
-    "errors.py": {"from_pydantic"},
-    "guidance/paths.py": {"path_offset", "path_offsets"},
-    "guidance/pursuit.py": {"pursuit_heading"},
     "io.py": {
         "atomic_write",
         "atomic_write_text",
@@ -148,9 +142,6 @@ ALLOW_BACKLOG: dict[str, set[str]] = {
         "read_toml_file",
     },
     "metrics.py": {"effective_time_constant", "overshoot", "settling_time", "step_metrics", "tau63"},
-    "model/actuators.py": {"plane_gain"},
-    "model/linearize.py": {"cruise_point"},
-    "model/params.py": {"make_vehicle"},
     "sensitivity.py": {
         "Alternative",
         "ExperimentSensitivity.pairs",

@@ -39,6 +39,20 @@ def from_pydantic(exc: Exception, prefix: str = "", whole: str = "input") -> Con
     """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` naming the first bad field.
 
     ``prefix`` is prepended to the field path; ``whole`` names the object when the problem is not with one field.
+
+    Parameters
+    ----------
+    exc : pydantic.ValidationError
+        The validation error.
+    prefix : str
+        Field path prepended to the error's location (e.g. ``"vehicle"``).
+    whole : str
+        Name of the object when the problem is not with one field.
+
+    Returns
+    -------
+    ConfigError
+        The error for the first problem; the count of further problems is appended to the reason.
     """
     errors = exc.errors()  # type: ignore[attr-defined]
     first = errors[0]

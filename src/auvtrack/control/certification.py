@@ -47,7 +47,31 @@ def certificate_loops(autopilot: Autopilot) -> dict[str, Any]:
 
 
 def certify_autopilot(autopilot: Autopilot, params: VehicleParams, *, speed: float, heave: bool = False, **kw):
-    """Full certificate (vertex test, common Lyapunov function, margins) of every PID-type loop."""
+    """Full certificate (vertex test, common Lyapunov function, margins) of every PID-type loop.
+
+    Parameters
+    ----------
+    autopilot : Autopilot
+        The controller; its PID and FAPID loops are certified.
+    params : VehicleParams
+        Vehicle the loops are linearised on.
+    speed : float
+        Cruise surge speed U0 [m/s] of the linearisation.
+    heave : bool
+        Include the heave coupling in the depth channel.
+    **kw
+        Passed on to :func:`auvtrack.control.stability.certify` (``solver``, ``grid``, ...).
+
+    Returns
+    -------
+    CertificateReport
+        The report of :func:`auvtrack.control.stability.certify`.
+
+    Raises
+    ------
+    ConfigError
+        If the autopilot has no PID or FAPID loop.
+    """
     from auvtrack.control.stability import certify
 
     loops = certificate_loops(autopilot)
@@ -74,6 +98,26 @@ def require_stable(
     whole autopilot linearised at cruise, with heave, derivative filters, zero-order hold and actuator lags;
     FAPID at every vertex of its reachable gain box, FLC by its local linearisation, DFFL by its linearisation.
     Only stability is required to run; the robustness margin (``Ms``) is required of tuned candidates.
+
+    Parameters
+    ----------
+    autopilot : Autopilot
+        The controller to gate.
+    params : VehicleParams
+        The simulated vehicle.
+    speed : float
+        Cruise surge speed U0 [m/s] of the linearisation.
+    where : str
+        Config field named in the error (the loops at fault are appended to it).
+    actuators : ActuatorConfig or None
+        Actuator limits and lags of the simulated plant; ``None`` for the defaults.
+    sample_time : float
+        Controller sample time [s] of the sampled closed loop.
+
+    Raises
+    ------
+    ConfigError
+        If the sampled closed loop is unstable (spectral radius > 1), naming the loops and their gains.
     """
     from auvtrack.control.gate import gate
 

@@ -35,7 +35,26 @@ from auvtrack.model.params import (
 
 @njit(cache=True)
 def dffl_surge(cp, p, s, u_ref, u_ref_dot):
-    """Thrust [N] that makes the model's surge error obey e' + k e = 0."""
+    """Thrust [N] that makes the model's surge error obey e' + k e = 0.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed controller parameters of the loop; the error-dynamics gains are ``cp[C_DF1]``, ``cp[C_DF2]``.
+    p : ndarray, shape (N_PARAMS,)
+        Packed parameters of the controller's vehicle model (the nominal vehicle).
+    s : ndarray, shape (10,)
+        State ``[x, y, z, theta, psi, u, v, w, q, r]`` [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s].
+    u_ref : float
+        Surge speed reference [m/s].
+    u_ref_dot : float
+        Its time derivative [m/s^2].
+
+    Returns
+    -------
+    float
+        Surge thrust tau_u [N] (before actuator limits).
+    """
     u, v, w, q, r = s[5], s[6], s[7], s[8], s[9]
     d11 = p[P_XU] + p[P_XUU] * abs(u)
     accel = u_ref_dot + cp[C_DF1] * (u_ref - u)
@@ -44,7 +63,24 @@ def dffl_surge(cp, p, s, u_ref, u_ref_dot):
 
 @njit(cache=True)
 def dffl_pitch(cp, p, s, th_ref, th_ref_dot, th_ref_ddot):
-    """Pitch moment [N m] that makes the model's pitch error obey e'' + k1 e' + k2 e = 0."""
+    """Pitch moment [N m] that makes the model's pitch error obey e'' + k1 e' + k2 e = 0.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed controller parameters of the loop; the error-dynamics gains are ``cp[C_DF1]``, ``cp[C_DF2]``.
+    p : ndarray, shape (N_PARAMS,)
+        Packed parameters of the controller's vehicle model (the nominal vehicle).
+    s : ndarray, shape (10,)
+        State ``[x, y, z, theta, psi, u, v, w, q, r]`` [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s].
+    th_ref, th_ref_dot, th_ref_ddot : float
+        Pitch reference [rad] and its first and second time derivatives [rad/s, rad/s^2].
+
+    Returns
+    -------
+    float
+        Pitch moment tau_q [N m] (before actuator limits).
+    """
     th, u, w, q = s[3], s[5], s[7], s[8]
     d55 = p[P_MQ] + p[P_MQQ] * abs(q)
     accel = th_ref_ddot + cp[C_DF1] * (th_ref_dot - q) + cp[C_DF2] * (th_ref - th)
@@ -53,7 +89,24 @@ def dffl_pitch(cp, p, s, th_ref, th_ref_dot, th_ref_ddot):
 
 @njit(cache=True)
 def dffl_yaw(cp, p, s, psi_ref, psi_ref_dot, psi_ref_ddot):
-    """Yaw moment [N m] that makes the model's heading error obey e'' + k1 e' + k2 e = 0."""
+    """Yaw moment [N m] that makes the model's heading error obey e'' + k1 e' + k2 e = 0.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed controller parameters of the loop; the error-dynamics gains are ``cp[C_DF1]``, ``cp[C_DF2]``.
+    p : ndarray, shape (N_PARAMS,)
+        Packed parameters of the controller's vehicle model (the nominal vehicle).
+    s : ndarray, shape (10,)
+        State ``[x, y, z, theta, psi, u, v, w, q, r]`` [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s].
+    psi_ref, psi_ref_dot, psi_ref_ddot : float
+        Heading reference [rad] and its first and second time derivatives [rad/s, rad/s^2].
+
+    Returns
+    -------
+    float
+        Yaw moment tau_r [N m] (before actuator limits).
+    """
     th, psi, u, v, q, r = s[3], s[4], s[5], s[6], s[8], s[9]
     ct, st = math.cos(th), math.sin(th)
     psi_dot = r / ct

@@ -29,6 +29,22 @@ def wave_acceleration(d, t, x, t0):
     """(a_u, a_v) [m/s^2] of the wave disturbance ``d`` (packed, N_DIST) at time t [s] and position x [m].
 
     ``t0`` [s] is the phase reference (see module doc); ``t0 < 0`` means the wave has not started.
+
+    Parameters
+    ----------
+    d : ndarray, shape (N_DIST,)
+        Packed disturbance (:meth:`Waves.pack`).
+    t : float
+        Time [s].
+    x : float
+        North position of the vehicle [m]; the wave acts only inside ``[d[D_X_MIN], d[D_X_MAX]]``.
+    t0 : float
+        Phase reference [s] (:func:`wave_phase_reference`); negative before the wave starts.
+
+    Returns
+    -------
+    a_u, a_v : float
+        Surge and sway accelerations [m/s^2]; zero outside the window or when the wave is off.
     """
     if d[D_WAVE_ON] == 0.0 or t0 < 0.0 or x < d[D_X_MIN] or x > d[D_X_MAX]:
         return 0.0, 0.0
@@ -43,7 +59,24 @@ def _wave_many(d, t, x, t0, au, av):
 
 
 def wave_accelerations(d: np.ndarray, t, x, t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Vectorised :func:`wave_acceleration` over arrays of times [s] and positions [m], phase reference t0 [s]."""
+    """Vectorised :func:`wave_acceleration` over arrays of times [s] and positions [m], phase reference t0 [s].
+
+    Parameters
+    ----------
+    d : ndarray, shape (N_DIST,)
+        Packed disturbance (:meth:`Waves.pack`).
+    t : array_like, shape (n,)
+        Times [s].
+    x : float or array_like, broadcastable to ``t``
+        North positions [m].
+    t0 : float
+        Phase reference [s]; negative means the wave has not started.
+
+    Returns
+    -------
+    a_u, a_v : ndarray, shape (n,)
+        Surge and sway accelerations [m/s^2].
+    """
     t = np.ascontiguousarray(t, dtype=float)
     x = np.ascontiguousarray(np.broadcast_to(x, t.shape), dtype=float)
     au, av = np.empty_like(t), np.empty_like(t)
@@ -53,7 +86,24 @@ def wave_accelerations(d: np.ndarray, t, x, t0: float = 0.0) -> tuple[np.ndarray
 
 @njit(cache=True, inline="always")
 def wave_phase_reference(d, t0, t, x):
-    """The phase reference after the sample at time t [s] and position x [m]: set once, on window entry."""
+    """The phase reference after the sample at time t [s] and position x [m]: set once, on window entry.
+
+    Parameters
+    ----------
+    d : ndarray, shape (N_DIST,)
+        Packed disturbance (:meth:`Waves.pack`).
+    t0 : float
+        Current phase reference [s]; negative while the wave has not started.
+    t : float
+        Time of the sample [s].
+    x : float
+        North position at the sample [m].
+
+    Returns
+    -------
+    float
+        ``t`` if the vehicle has just entered the wave window of an active wave, otherwise ``t0`` [s].
+    """
     if t0 < 0.0 and d[D_WAVE_ON] != 0.0 and d[D_X_MIN] <= x <= d[D_X_MAX]:
         return t
     return t0

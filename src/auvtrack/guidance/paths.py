@@ -24,7 +24,28 @@ PATH_CODES = {"line": PATH_LINE, "sinusoid": PATH_SINUSOID, "pulse": PATH_PULSE}
 
 @njit(cache=True, inline="always")
 def path_offset(kind, x0, y0, amplitude, wavelength, x):
-    """Lateral position f(x) [m] of the path at x [m] (``kind`` a PATH_* code; PATH_NONE gives 0)."""
+    """Lateral position f(x) [m] of the path at x [m] (``kind`` a PATH_* code; PATH_NONE gives 0).
+
+    Parameters
+    ----------
+    kind : int
+        Path shape, a PATH_* code.
+    x0 : float
+        North position where the sinusoid or pulse train starts [m].
+    y0 : float
+        Lateral offset of the path [m].
+    amplitude : float
+        Amplitude of the sinusoid or pulse train [m].
+    wavelength : float
+        Wavelength [m] (> 0).
+    x : float
+        North position [m].
+
+    Returns
+    -------
+    float
+        Lateral (east) position of the path at ``x`` [m].
+    """
     if kind == PATH_NONE:
         return 0.0
     if kind == PATH_LINE:
@@ -43,7 +64,28 @@ def _offsets(kind, x0, y0, amplitude, wavelength, x, out):
 
 
 def path_offsets(kind: int, x0: float, y0: float, amplitude: float, wavelength: float, x) -> np.ndarray:
-    """Vectorised :func:`path_offset` over an array of x [m] (any shape)."""
+    """Vectorised :func:`path_offset` over an array of x [m] (any shape).
+
+    Parameters
+    ----------
+    kind : int
+        Path shape, a PATH_* code.
+    x0 : float
+        North position where the sinusoid or pulse train starts [m].
+    y0 : float
+        Lateral offset of the path [m].
+    amplitude : float
+        Amplitude of the sinusoid or pulse train [m].
+    wavelength : float
+        Wavelength [m] (> 0).
+    x : array_like
+        North positions [m].
+
+    Returns
+    -------
+    ndarray, same shape as ``x``
+        Lateral (east) positions of the path [m].
+    """
     xa = np.asarray(x, dtype=float)
     flat = np.ascontiguousarray(xa.ravel())
     out = np.empty_like(flat)

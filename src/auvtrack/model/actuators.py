@@ -89,7 +89,20 @@ class ActuatorConfig(Config):
 
 @njit(cache=True, inline="always")
 def plane_gain(a, u):
-    """Pitch moment per radian of plane angle at surge speed ``u`` [N m/rad]."""
+    """Pitch moment per radian of plane angle at surge speed ``u`` [N m/rad].
+
+    Parameters
+    ----------
+    a : ndarray, shape (N_ACT,)
+        Packed actuator configuration.
+    u : float
+        Surge speed [m/s] (used by the speed-squared plane map).
+
+    Returns
+    -------
+    float
+        Plane moment gain [N m/rad]: ``a[A_PLANE_K]`` (constant map) or ``a[A_PLANE_K] u |u|``.
+    """
     if a[A_PLANE_MAP] == PLANE_CONSTANT:
         return a[A_PLANE_K]
     return a[A_PLANE_K] * u * abs(u)

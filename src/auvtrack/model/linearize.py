@@ -17,6 +17,15 @@ from auvtrack.model.params import VehicleParams
 def cruise_point(params: VehicleParams, speed: float, heading: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Equilibrium of straight, level flight at surge speed ``speed`` [m/s] and heading ``heading`` [rad].
 
+    Parameters
+    ----------
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Surge speed U0 [m/s].
+    heading : float
+        Heading psi [rad].
+
     Returns
     -------
     state : ndarray, shape (10,)

@@ -142,7 +142,20 @@ class VehicleParams(BaseModel):
 
 
 def make_vehicle(values: dict[str, Any], prefix: str = "vehicle") -> VehicleParams:
-    """Build a :class:`VehicleParams` from a mapping, turning validation errors into :class:`ConfigError`."""
+    """Build a :class:`VehicleParams` from a mapping, turning validation errors into :class:`ConfigError`.
+
+    Parameters
+    ----------
+    values : dict
+        Field values of :class:`VehicleParams` (SI units, see its fields).
+    prefix : str
+        Config field path named in errors.
+
+    Raises
+    ------
+    ConfigError
+        If a value is missing, unknown or non-physical.
+    """
     try:
         return VehicleParams(**values)
     except ValidationError as exc:
