@@ -116,21 +116,6 @@ ALLOW_BACKLOG: dict[str, set[str]] = {
     },
     "campaign/spec.py": {"campaign_from_dict", "flatten", "load_campaign", "sample_run", "sample_table", "spec_hash"},
     "cli_campaign.py": {"campaign_command"},
-    "control/gate.py": {
-        "ClosedLoop.simulate",
-        "ClosedLoop.start_state",
-        "OpenLoop.frequency_response",
-        "flc_slope_box",
-    },
-    "control/laws.py": {
-        "front_end",
-        "loop_command",
-        "loop_command_into",
-        "loop_update",
-        "reference_rates",
-        "scheduled_gains",
-        "scheduled_gains_into",
-    },
     "io.py": {
         "atomic_write",
         "atomic_write_text",

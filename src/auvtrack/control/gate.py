@@ -214,6 +214,22 @@ def flc_slope_box(cp_row: np.ndarray, bank, use_table: bool | None = None, *, lo
     first differences (extremes on the grid lines), so the range is exact. Exact path: first differences of the
     exact inference on a 241 x 241 grid (each a true slope somewhere, by the mean-value theorem): an inner
     estimate of the range.
+
+    Parameters
+    ----------
+    cp_row : ndarray, shape (N_CP,)
+        Packed row of an FLC loop.
+    bank : FuzzyBank
+        The compiled fuzzy systems.
+    use_table : bool, optional
+        Override the loop's inference path (``cp_row[C_TABLE]``).
+    loop : str
+        Name of the loop, recorded in the result.
+
+    Returns
+    -------
+    FlcSlopeBox
+        The slope ranges, in normalised (fuzzy-input) units, with the slopes at the origin.
     """
     from auvtrack.fuzzy.compiled import eval_exact_many
 
@@ -270,6 +286,18 @@ class OpenLoop:
 
         Evaluated in modal form, ``-sum_i r_i / (z - lambda_i)`` (O(n) per frequency instead of a linear solve,
         which made the margins the gate's bottleneck), or by a solve per frequency when ``a`` is nearly defective.
+
+        Parameters
+        ----------
+        omega : ndarray
+            Angular frequencies [rad/s].
+        sample_time : float
+            Sample time Ts [s].
+
+        Returns
+        -------
+        ndarray of complex, shape like ``omega``
+            The loop transfer function on the unit circle [-].
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         z = np.exp(1j * omega * sample_time)
@@ -382,6 +410,19 @@ class ClosedLoop:
         filtered rates zero. ``trimmed``: integrators (and incremental FLC outputs) and actuators start at the
         cruise trim, i.e. at zero deviation (valid for offsets in z and psi only, whose trim is the cruise trim);
         otherwise (a cold start) they start at zero, i.e. at minus the trim.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (10,)
+            Vehicle start state ``[x, y, z, theta, psi, u, v, w, q, r]``
+        [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s].
+        trimmed : bool
+            Start integrators, incremental FLC outputs and actuators at the cruise trim (else at zero).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Deviation of the closed-loop state from cruise, in the units of :attr:`state_names`.
         """
         x0 = np.asarray(x0, dtype=float)
         s0 = self._start["cruise"]
@@ -408,7 +449,15 @@ class ClosedLoop:
         return X
 
     def simulate(self, x_start: np.ndarray, n_steps: int) -> np.ndarray:
-        """States ``X_0 .. X_{n-1}`` of the linear closed loop, shape (n_steps, n)."""
+        """States ``X_0 .. X_{n-1}`` of the linear closed loop, shape (n_steps, n).
+
+        Parameters
+        ----------
+        x_start : ndarray, shape (n,)
+            Closed-loop state at k = 0 (e.g. :meth:`start_state`).
+        n_steps : int
+            Number of samples.
+        """
         out = np.empty((n_steps, x_start.size))
         x = np.asarray(x_start, dtype=float).copy()
         for k in range(n_steps):

@@ -73,6 +73,24 @@ def front_end(cp, cs, e, y, ts):
     At the first sample the loop is initialised bumplessly: the integrator (PID, FAPID) or the previous output
     (incremental FLC) holds the trim command ``C_U0`` (output units, after the sign), so a run that starts in
     trim stays there while the error is zero.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    e : float
+        Error ``reference - measurement``, in the loop's measurement units (m/s, m or rad; angles wrapped).
+    y : float
+        Measurement, same units.
+    ts : float
+        Sample time [s].
+
+    Returns
+    -------
+    float
+        The filtered error rate ``ec``, in the error's units per second.
     """
     if cs[S_INIT] == 0.0:
         cs[S_EPREV] = e
@@ -97,13 +115,55 @@ def front_end(cp, cs, e, y, ts):
 
 @njit(cache=True)
 def scheduled_gains(cp, cs, bank, e, ec):
-    """Gains of a PID or FAPID loop at this sample (FAPID: K0 + dK, projected into the certified box)."""
+    """Gains of a PID or FAPID loop at this sample (FAPID: K0 + dK, projected into the certified box).
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    bank : FuzzyBank
+        The compiled fuzzy systems the loop's ``C_FZ*`` indices refer to.
+    e : float
+        Error, in the loop's measurement units (m/s, m or rad).
+    ec : float
+        Filtered error rate (:func:`front_end`), in those units per second.
+
+    Returns
+    -------
+    kp, ki, kd : float
+        The gains (also stored in ``cs[S_KP]``, ``cs[S_KI]``, ``cs[S_KD]``): command units per error unit for
+        ``kp``, per error unit and second for ``ki``, command units times seconds per error unit for ``kd``.
+    """
     return scheduled_gains_into(cp, cs, bank, e, ec, np.empty(exact_work_size(bank)))
 
 
 @njit(cache=True, inline="always")
 def scheduled_gains_into(cp, cs, bank, e, ec, work):
-    """:func:`scheduled_gains` with ``work`` (float64, >= ``exact_work_size(bank)``) as the fuzzy scratch."""
+    """:func:`scheduled_gains` with ``work`` (float64, >= ``exact_work_size(bank)``) as the fuzzy scratch.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    bank : FuzzyBank
+        The compiled fuzzy systems the loop's ``C_FZ*`` indices refer to.
+    e : float
+        Error, in the loop's measurement units (m/s, m or rad).
+    ec : float
+        Filtered error rate (:func:`front_end`), in those units per second.
+    work : ndarray, shape (>= exact_work_size(bank),)
+        Float64 scratch for the exact fuzzy path (contents overwritten).
+
+    Returns
+    -------
+    kp, ki, kd : float
+        The gains (also stored in ``cs[S_KP]``, ``cs[S_KI]``, ``cs[S_KD]``): command units per error unit for
+        ``kp``, per error unit and second for ``ki``, command units times seconds per error unit for ``kd``.
+    """
     kp, ki, kd = cp[C_KP], cp[C_KI], cp[C_KD]
     if cp[C_TYPE] == CT_FAPID:
         en = cp[C_KE] * e
@@ -121,7 +181,29 @@ def scheduled_gains_into(cp, cs, bank, e, ec, work):
 
 @njit(cache=True)
 def loop_command(cp, cs, bank, e, y, ts):
-    """Command of a PID, FAPID or FLC loop for error ``e`` and measurement ``y`` (clamped to [lo, hi])."""
+    """Command of a PID, FAPID or FLC loop for error ``e`` and measurement ``y`` (clamped to [lo, hi]).
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    bank : FuzzyBank
+        The compiled fuzzy systems the loop's ``C_FZ*`` indices refer to.
+    e : float
+        Error ``reference - measurement``, in the loop's measurement units (m/s, m or rad; angles wrapped).
+    y : float
+        Measurement, same units.
+    ts : float
+        Sample time [s].
+
+    Returns
+    -------
+    float
+        The command ``sign * v`` clamped to ``[cp[C_LO], cp[C_HI]]``, in the loop's output units (N for speed, rad of
+        pitch reference for depth, N m for pitch and heading).
+    """
     return loop_command_into(cp, cs, bank, e, y, ts, np.empty(exact_work_size(bank)))
 
 
@@ -131,6 +213,29 @@ def loop_command_into(cp, cs, bank, e, y, ts, work):
 
     Never allocates, and is compiled without reference counting (``_nrt=False``): the closed-loop kernel calls it
     every sample with views of arrays that every thread of a batch shares.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    bank : FuzzyBank
+        The compiled fuzzy systems the loop's ``C_FZ*`` indices refer to.
+    e : float
+        Error ``reference - measurement``, in the loop's measurement units (m/s, m or rad; angles wrapped).
+    y : float
+        Measurement, same units.
+    ts : float
+        Sample time [s].
+    work : ndarray, shape (>= exact_work_size(bank),)
+        Float64 scratch for the exact fuzzy path (contents overwritten).
+
+    Returns
+    -------
+    float
+        The command ``sign * v`` clamped to ``[cp[C_LO], cp[C_HI]]``, in the loop's output units (N for speed, rad of
+        pitch reference for depth, N m for pitch and heading).
     """
     ec = front_end(cp, cs, e, y, ts)
     typ = cp[C_TYPE]
@@ -150,7 +255,19 @@ def loop_command_into(cp, cs, bank, e, y, ts, work):
 
 @njit(cache=True, _nrt=False)
 def loop_update(cp, cs, u_sat, ts):
-    """Advance the integrator after the actuator applied ``u_sat`` (in output units, after all limits)."""
+    """Advance the integrator after the actuator applied ``u_sat`` (in output units, after all limits).
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    u_sat : float
+        Command the actuator applied, in the loop's output units, after every limit.
+    ts : float
+        Sample time [s].
+    """
     u_pid = cp[C_SIGN] * u_sat  # back to the controller's own sign
     cs[S_UPREV] = u_pid
     if cp[C_TYPE] == CT_FLC:
@@ -173,7 +290,24 @@ def loop_update(cp, cs, u_sat, ts):
 
 @njit(cache=True)
 def reference_rates(cp, cs, r, ts):
-    """Filtered first and second derivatives of a reference signal (for DFFL); angles wrapped."""
+    """Filtered first and second derivatives of a reference signal (for DFFL); angles wrapped.
+
+    Parameters
+    ----------
+    cp : ndarray, shape (N_CP,)
+        Packed parameter row of the loop (indices ``C_*``).
+    cs : ndarray, shape (N_CS,)
+        State row of the loop (indices ``S_*``), updated in place.
+    r : float
+        Reference, in its own units (m/s or rad; angle differences wrapped).
+    ts : float
+        Sample time [s].
+
+    Returns
+    -------
+    r_dot, r_ddot : float
+        Filtered first and second time derivatives of the reference (units/s, units/s^2).
+    """
     if cs[S_INIT] == 0.0:
         cs[S_RPREV] = r
         cs[S_RD] = 0.0
