@@ -115,18 +115,6 @@ ALLOW_BACKLOG: dict[str, set[str]] = {
         "write_chunk",
     },
     "campaign/spec.py": {"campaign_from_dict", "flatten", "load_campaign", "sample_run", "sample_table", "spec_hash"},
-    "cli_campaign.py": {"campaign_command"},
-    "io.py": {
-        "atomic_write",
-        "atomic_write_text",
-        "check_file_name",
-        "check_output_dir",
-        "check_output_file",
-        "locate_data_file",
-        "output_path",
-        "read_toml_file",
-    },
-    "metrics.py": {"effective_time_constant", "overshoot", "settling_time", "step_metrics", "tau63"},
     "sensitivity.py": {
         "Alternative",
         "ExperimentSensitivity.pairs",

@@ -66,6 +66,22 @@ def campaign_command(
     chunk is saved at once; rerunning the same command continues an interrupted campaign. The results are
     DIR/results.parquet (one row per run and controller); `campaign report DIR` prints the summary (mean, std,
     percentiles, failure rate, bootstrap 95% CI of paired differences) and draws box plots and the worst runs.
+
+    \f
+    Parameters
+    ----------
+    target : str
+        Campaign file (a path or a shipped name), or ``"report"``.
+    directory : str or None
+        With ``"report"``: the campaign directory.
+    out : Path or None
+        Campaign directory to write (default ``campaigns/<name>``).
+    scheduler : str or None
+        Address ``tcp://HOST:PORT`` of an existing Dask scheduler.
+    dask_local : int or None
+        Number of worker processes of a loopback Dask cluster.
+    chunk_size : int or None
+        Runs per kernel batch / Dask task (default: the campaign file's).
     """
     from auvtrack.campaign.report import report
 

@@ -22,6 +22,18 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Call ``write(tmp_path)`` on a temporary file beside ``path``, then rename it into place.
 
     If ``write`` raises, the temporary file is removed and ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination file; its directory is created if missing.
+    write : callable
+        ``write(tmp_path)`` writes the content to the temporary file ``tmp_path`` (a Path).
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -41,12 +53,38 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically."""
+    """Write ``text`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination file.
+    text : str
+        Content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     return atomic_write(path, lambda p: p.write_text(text))
 
 
 def read_toml_file(path: str | Path, field: str) -> dict[str, Any]:
-    """The data of a TOML file; a missing, non-text or malformed file is a :class:`ConfigError` on ``field``."""
+    """The data of a TOML file; a missing, non-text or malformed file is a :class:`ConfigError` on ``field``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    field : str
+        Config field named in the error.
+
+    Returns
+    -------
+    dict
+        The parsed tables and values.
+    """
     path = Path(path)
     try:
         return tomllib.loads(path.read_text())
@@ -63,7 +101,24 @@ def read_toml_file(path: str | Path, field: str) -> dict[str, Any]:
 def locate_data_file(
     source: str | Path, field: str, packaged: Callable[[str], Path | None], shipped: Callable[[], Iterable[str]]
 ) -> Path:
-    """``source`` if it is a file, else the shipped file of that name (``packaged(name)``), else ConfigError."""
+    """``source`` if it is a file, else the shipped file of that name (``packaged(name)``), else ConfigError.
+
+    Parameters
+    ----------
+    source : str or Path
+        A path, or the name of a shipped file.
+    field : str
+        Config field named in the error (and the kind of file in its message).
+    packaged : callable
+        ``packaged(name)``: the shipped file of that name, or ``None``.
+    shipped : callable
+        ``shipped()``: the names of the shipped files, listed in the error.
+
+    Returns
+    -------
+    Path
+        The file to read.
+    """
     path = Path(source)
     if path.is_file():
         return path
@@ -93,7 +148,15 @@ def is_file_name(value: object) -> bool:
 
 
 def check_file_name(value: str, field: str = "name") -> str:
-    """``value`` if :func:`is_file_name`, else :class:`ConfigError` on ``field``."""
+    """``value`` if :func:`is_file_name`, else :class:`ConfigError` on ``field``.
+
+    Parameters
+    ----------
+    value : str
+        Proposed file name (one path component).
+    field : str
+        Config field named in the error.
+    """
     if not is_file_name(value):
         raise ConfigError(field, value, FILE_NAME_RULE)
     return value
@@ -105,6 +168,20 @@ def output_path(out: str | Path, *parts: str, field: str = "--out") -> Path:
     Each part must be one path component (no ``/``, backslash, ``.`` or ``..``: a name in a user's file never makes
     directories), and symbolic links are followed, so no link inside ``out`` can send a file elsewhere either.
     Raises :class:`ConfigError` on ``field`` otherwise.
+
+    Parameters
+    ----------
+    out : str or Path
+        The output directory.
+    *parts : str
+        Path components below it, each a plain name.
+    field : str
+        Config field (CLI option) named in the error.
+
+    Returns
+    -------
+    Path
+        ``out / parts...`` (not resolved).
     """
     root = Path(out)
     target = root.joinpath(*parts)
@@ -130,6 +207,18 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
 
     A file in its place or in place of one of its parents is a :class:`ConfigError` on ``field``; a parent that
     cannot be written is a :class:`PermissionError` (an operating-system error: exit code 1 from the CLI).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output directory.
+    field : str
+        Config field (CLI option) named in the error.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
@@ -143,7 +232,27 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
 
 
 def check_output_file(path: str | Path, field: str) -> Path:
-    """Check, before anything is written, that file ``path`` can be written (its directory exists or can be made)."""
+    """Check, before anything is written, that file ``path`` can be written (its directory exists or can be made).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    field : str
+        Config field (CLI option) named in the error.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ConfigError
+        If ``path`` is a directory, not a file name, or below a file.
+    PermissionError
+        If the file or its nearest existing directory cannot be written.
+    """
     path = Path(path)
     if path.is_dir():
         raise ConfigError(field, str(path), "is a directory, not a file")

@@ -160,7 +160,8 @@ def _signal_on(name: str, x: Any, t: np.ndarray, *, batch: bool = False) -> np.n
     return a
 
 
-# The parameters every step figure shares, written once and put into each docstring by ``_step_doc``.
+# The parameters every step figure shares. The docstrings now spell them out (the source-level docstring check,
+# tests/test_docstrings.py, cannot see a runtime substitution), so ``_step_doc`` no longer finds a placeholder.
 _STEP_PARAMETERS = """Parameters
     ----------
     t : array_like, shape (n,)
@@ -551,7 +552,18 @@ def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | No
     samples. For an exact first-order response ``y0 + (y1 - y0)(1 - exp(-(t - t_step)/T))`` it equals T up to
     the interpolation error (at most about ``dt² / (8 T)`` for a step on a sample). Works for downward steps.
 
-    {step_parameters}
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    y : array_like, shape (n,)
+        Response samples [unit].
+    t_step : float
+        Time of the step [s], in ``[t[0], t[-1])``.
+    y0, y1 : float
+        Level before and after the step [unit of ``y``]; ``y1 != y0``.
+    t_end : float, optional
+        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
 
     Returns
     -------
@@ -584,7 +596,18 @@ def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float,
 
     The window should be long enough for the response to settle, else the value is truncated.
 
-    {step_parameters}
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    y : array_like, shape (n,)
+        Response samples [unit].
+    t_step : float
+        Time of the step [s], in ``[t[0], t[-1])``.
+    y0, y1 : float
+        Level before and after the step [unit of ``y``]; ``y1 != y0``.
+    t_end : float, optional
+        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
 
     Returns
     -------
@@ -603,7 +626,18 @@ def overshoot(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float 
     For a second-order step response with damping ratio zeta < 1 it is ``exp(-pi zeta / sqrt(1 - zeta²))``
     (sampling can only lower the observed peak).
 
-    {step_parameters}
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    y : array_like, shape (n,)
+        Response samples [unit].
+    t_step : float
+        Time of the step [s], in ``[t[0], t[-1])``.
+    y0, y1 : float
+        Level before and after the step [unit of ``y``]; ``y1 != y0``.
+    t_end : float, optional
+        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
 
     Returns
     -------
@@ -625,9 +659,20 @@ def settling_time(
     response never leaves the band in the window. For an exact first-order response with time constant T the
     2 % settling time is ``T ln(50)``.
 
-    {step_parameters}
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    y : array_like, shape (n,)
+        Response samples [unit].
+    t_step : float
+        Time of the step [s], in ``[t[0], t[-1])``.
+    y0, y1 : float
+        Level before and after the step [unit of ``y``]; ``y1 != y0``.
     band : float, optional
-        Half-width of the band as a fraction of ``|y1 - y0|``, > 0 (0.02 is the 2 % band).
+        Half-width of the band as a fraction of ``|y1 - y0|``, > 0 (0.02 is the 2 % band) [-].
+    t_end : float, optional
+        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``.
 
     Returns
     -------
@@ -714,7 +759,20 @@ def step_metrics(
 ) -> dict[str, Any]:
     """Step-response figures of every step of a piecewise-constant reference, as a JSON-friendly dict.
 
-    Parameters are as in :func:`tau63_steps`; ``band`` as in :func:`settling_time`.
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times [s], strictly increasing, n >= 2.
+    y : array_like, shape (n,)
+        Response samples [unit].
+    reference : array_like, shape (n,)
+        Reference samples [unit of ``y``], with at least one step.
+    band : float, optional
+        Half-width of the settling band as a fraction of the step size, > 0 [-] (see :func:`settling_time`).
+    min_step : float, optional
+        See :func:`step_segments`.
+    baseline : {"reference", "response"}, optional
+        See :func:`tau63_steps`.
 
     Returns
     -------
