@@ -88,33 +88,6 @@ ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
 # 2. Backlog: modules this change could edit but whose missing summaries / Parameters sections were not written
 #    yet (issue 10 repaired the orphaned lines everywhere and completed auvtrack.fuzzy first). Shrink, never grow.
 ALLOW_BACKLOG: dict[str, set[str]] = {
-    "campaign/report.py": {
-        "load_results",
-        "parameters_of",
-        "plot_distributions",
-        "plot_run",
-        "print_summary",
-        "report",
-        "resimulate",
-        "summarize",
-        "worst_runs",
-    },
-    "campaign/runner.py": {
-        "assemble",
-        "build_plan",
-        "build_specs",
-        "check_campaign_memory",
-        "check_directory",
-        "chunk_path",
-        "chunk_task",
-        "create_directory",
-        "prepare_directory",
-        "read_chunk",
-        "run_chunk",
-        "verify_chunks",
-        "write_chunk",
-    },
-    "campaign/spec.py": {"campaign_from_dict", "flatten", "load_campaign", "sample_run", "sample_table", "spec_hash"},
     "sensitivity.py": {
         "Alternative",
         "ExperimentSensitivity.pairs",

@@ -64,6 +64,18 @@ def load_results(directory: str | Path, plan: CampaignPlan | None = None) -> Any
 
     ``df.attrs["complete"]`` tells which. Every file read is checked against the campaign of the directory's
     manifest (``plan``, read from it when not given): a damaged or foreign file is a :class:`ConfigError` naming it.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The campaign directory.
+    plan : CampaignPlan, optional
+        The campaign the files must belong to; read from the directory's manifest if not given.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run and controller, ``attrs["complete"]`` set.
     """
     import pandas as pd
 
@@ -91,6 +103,19 @@ def summarize(
     df: Any, controllers: Sequence[str], metrics: Sequence[str], *, seed: int = 0, n_boot: int = 2000
 ) -> dict[str, Any]:
     """Per-controller statistics and paired differences of a campaign table.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Campaign table (:func:`load_results`).
+    controllers : sequence of str
+        Controllers to summarise, in the order of the pairs.
+    metrics : sequence of str
+        Metric columns (each in its own unit: m, rad, ...).
+    seed : int
+        Seed of the paired bootstrap.
+    n_boot : int
+        Number of bootstrap resamples.
 
     Returns
     -------
@@ -140,7 +165,17 @@ def summarize(
 
 
 def print_summary(summary: dict[str, Any], console: Any = None, title: str = "campaign") -> None:
-    """Print a summary from :func:`summarize` as rich tables."""
+    """Print a summary from :func:`summarize` as rich tables.
+
+    Parameters
+    ----------
+    summary : dict
+        The result of :func:`summarize`.
+    console : rich.console.Console, optional
+        Where to print; a new console if not given.
+    title : str
+        Title of the first table.
+    """
     from rich.console import Console
     from rich.table import Table
 
@@ -173,7 +208,21 @@ def print_summary(summary: dict[str, Any], console: Any = None, title: str = "ca
 
 # ------------------------------------------------------------------ figures
 def plot_distributions(df: Any, controllers: Sequence[str], metrics: Sequence[str]):
-    """Box plots of each metric by controller over the runs that did not fail (one panel per metric)."""
+    """Box plots of each metric by controller over the runs that did not fail (one panel per metric).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Campaign table (:func:`load_results`).
+    controllers : sequence of str
+        Controllers, one box per controller.
+    metrics : sequence of str
+        Metric columns, one panel each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from matplotlib.figure import Figure
 
     n = len(metrics)
@@ -193,7 +242,24 @@ def plot_distributions(df: Any, controllers: Sequence[str], metrics: Sequence[st
 
 
 def worst_runs(df: Any, controller: str, metric: str, k: int = 1) -> Any:
-    """The ``k`` worst rows of ``controller``: diverged runs first, then the largest ``metric`` (invalid skipped)."""
+    """The ``k`` worst rows of ``controller``: diverged runs first, then the largest ``metric`` (invalid skipped).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Campaign table (:func:`load_results`).
+    controller : str
+        Controller whose rows are ranked.
+    metric : str
+        Metric column ranked (larger is worse).
+    k : int
+        Number of rows.
+
+    Returns
+    -------
+    pandas.DataFrame
+        At most ``k`` rows, worst first.
+    """
     rows = df[(df["controller"] == controller) & ~df["invalid"]].copy()
     rows["_rank"] = np.where(rows["diverged"], np.inf, rows[metric].to_numpy(float))
     rows["_rank"] = rows["_rank"].fillna(np.inf)
@@ -201,20 +267,58 @@ def worst_runs(df: Any, controller: str, metric: str, k: int = 1) -> Any:
 
 
 def parameters_of(row: Any, df_columns: Sequence[str]) -> dict[str, float]:
-    """The sampled parameters recorded in a results row (columns ``vehicle.*``, ``initial.*``, ...)."""
+    """The sampled parameters recorded in a results row (columns ``vehicle.*``, ``initial.*``, ...).
+
+    Parameters
+    ----------
+    row : pandas.Series
+        One row of the campaign table.
+    df_columns : sequence of str
+        The table's columns.
+
+    Returns
+    -------
+    dict
+        ``{column: value}``: vehicle entries are scale factors [-], the others in their columns' SI units.
+    """
     prefixes = ("vehicle.", "initial.", "waves.", "scenario.")
     return {c: float(row[c]) for c in df_columns if c.startswith(prefixes)}
 
 
 def resimulate(plan: CampaignPlan, params: dict[str, float]) -> list[Any]:
-    """Re-run one sampled parameter set for every controller with recording on: a list of Results."""
+    """Re-run one sampled parameter set for every controller with recording on: a list of Results.
+
+    Parameters
+    ----------
+    plan : CampaignPlan
+        The campaign.
+    params : dict
+        Sampled parameters of the run (:func:`parameters_of`).
+
+    Returns
+    -------
+    list of Result
+        One per controller of the campaign, in its order.
+    """
     from auvtrack.sim.runner import run_batch_specs
 
     return run_batch_specs(build_specs(plan, params), plan.scenario.simulation, record=True)
 
 
 def plot_run(results: Sequence[Any], title: str = ""):
-    """Trajectories of one run under each controller: path in the x-y plane, depth, surge speed, heading error."""
+    """Trajectories of one run under each controller: path in the x-y plane, depth, surge speed, heading error.
+
+    Parameters
+    ----------
+    results : sequence of Result
+        The run under each controller (:func:`resimulate`); the first supplies the reference.
+    title : str
+        Figure title (none if empty).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(11, 7), layout="constrained")
@@ -253,6 +357,15 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
     ``campaign.worst_cases`` worst runs re-simulated from their recorded parameters with recording on
     (``worst_<controller>_run<i>.png``, every controller on that run). Returns ``{"summary", "figures",
     "worst"}`` where ``worst`` lists, per re-simulated run, the recorded and the re-simulated metric.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The campaign directory.
+    console : rich.console.Console, optional
+        Where to print; a new console if not given.
+    figures : bool
+        Draw and write the figures (and re-simulate the worst runs).
     """
     from rich.console import Console
 

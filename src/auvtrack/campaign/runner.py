@@ -130,6 +130,13 @@ def check_campaign_memory(campaign: Campaign, scenario: Scenario) -> None:
     A chunk simulates ``chunk_size x controllers`` runs without recording (one reference per run when
     ``vary.scenario`` is used, else one shared); the report re-simulates one run of every controller with
     recording on. See :mod:`auvtrack.sim.limits` for the estimate and how to raise the limit.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign (chunk size, controllers, varied fields).
+    scenario : Scenario
+        Its resolved base scenario.
     """
     from auvtrack.sim.limits import check_memory
 
@@ -146,6 +153,13 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
     With ``check_stability`` the compared controllers' gains must pass the scenario's stability certificate on
     the nominal vehicle (as for ``auvtrack run``); sampled perturbations are not checked (a destabilising one is
     what a campaign wants to see: it is recorded as diverged).
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign.
+    check_stability : bool
+        Require the compared controllers to pass the stability check on the nominal vehicle.
     """
     from auvtrack.scenarios.loader import apply_overrides
     from auvtrack.sim.build import scenario_runs
@@ -196,6 +210,14 @@ def build_specs(plan: CampaignPlan, params: Mapping[str, float]) -> list[RunSpec
 
     Used for the campaign and, from the recorded parameters of a results row, to re-simulate a run. Raises
     :class:`ConfigError` if the parameters do not make a valid vehicle or scenario.
+
+    Parameters
+    ----------
+    plan : CampaignPlan
+        The campaign.
+    params : mapping
+        Sampled parameters ``{column: value}`` (:func:`auvtrack.campaign.spec.sample_run`): vehicle entries are
+        scale factors [-], the others in their fields' SI units.
     """
     from auvtrack.scenarios.loader import apply_overrides
     from auvtrack.sim.build import scenario_runs
@@ -234,6 +256,17 @@ def run_chunk(plan: CampaignPlan, chunk: int) -> Any:
     """Simulate chunk ``chunk`` of the campaign: a DataFrame, one row per (run, controller) (module doc).
 
     Pure: the same plan and chunk give the same table, bit for bit, in any process.
+
+    Parameters
+    ----------
+    plan : CampaignPlan
+        The campaign.
+    chunk : int
+        Chunk index, ``0 <= chunk < campaign.n_chunks``.
+
+    Returns
+    -------
+    pandas.DataFrame
     """
     import pandas as pd
 
@@ -285,6 +318,18 @@ def chunk_task(payload: Mapping[str, Any], chunk: int) -> Any:
 
     ``AUVTRACK_NUMBA_THREADS`` in the worker's environment (set by :func:`local_cluster`) caps the kernel's
     threads, so that several workers on one machine share its cores instead of oversubscribing them.
+
+    Parameters
+    ----------
+    payload : mapping
+        :meth:`CampaignPlan.payload` of the campaign (key ``"hash"`` identifies the cached plan).
+    chunk : int
+        Chunk index.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table of :func:`run_chunk`.
     """
     threads = os.environ.get("AUVTRACK_NUMBA_THREADS")
     if threads:
@@ -301,7 +346,15 @@ def chunk_task(payload: Mapping[str, Any], chunk: int) -> Any:
 
 # ------------------------------------------------------------------ the output directory
 def chunk_path(out: Path, chunk: int) -> Path:
-    """Path of the file of chunk ``chunk``."""
+    """Path of the file of chunk ``chunk``.
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    chunk : int
+        Chunk index.
+    """
     return Path(out) / CHUNK_DIR / f"chunk_{chunk:05d}.parquet"
 
 
@@ -357,6 +410,19 @@ def read_chunk(path: str | Path, plan: CampaignPlan, chunk: int) -> Any:
 
     Raises :class:`ConfigError` naming the file, what is wrong and what to do when the file is not a readable
     Parquet file, carries no or another campaign's provenance, covers other runs, or misses or repeats a row.
+
+    Parameters
+    ----------
+    path : str or Path
+        The chunk file.
+    plan : CampaignPlan
+        The campaign.
+    chunk : int
+        The chunk index the file must hold.
+
+    Returns
+    -------
+    pandas.DataFrame
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -408,7 +474,20 @@ def read_chunk(path: str | Path, plan: CampaignPlan, chunk: int) -> Any:
 
 
 def verify_chunks(out: str | Path, plan: CampaignPlan) -> set[int]:
-    """Check every chunk file of a campaign directory with :func:`read_chunk`; returns the finished chunks."""
+    """Check every chunk file of a campaign directory with :func:`read_chunk`; returns the finished chunks.
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    plan : CampaignPlan
+        The campaign.
+
+    Returns
+    -------
+    set of int
+        Indices of the finished chunks.
+    """
     done = finished_chunks(out)
     for k in sorted(done):
         if k >= plan.campaign.n_chunks:
@@ -424,6 +503,18 @@ def prepare_directory(out: str | Path, plan: CampaignPlan) -> set[int]:
 
     Refuses (:class:`ConfigError`) a directory that holds another campaign (a different spec hash), was made
     with another chunk size, or is not empty and not a campaign directory.
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    plan : CampaignPlan
+        The campaign.
+
+    Returns
+    -------
+    set of int
+        Indices of the finished chunks (empty for a new directory).
     """
     done = check_directory(out, plan)
     if done is None:
@@ -435,6 +526,13 @@ def check_directory(out: str | Path, plan: CampaignPlan) -> set[int] | None:
     """Check the campaign directory without writing anything: the verified finished chunks, or None if it is new.
 
     Raises :class:`ConfigError` as :func:`prepare_directory` does, and for a path that cannot be a directory.
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    plan : CampaignPlan
+        The campaign.
     """
     out = Path(out)
     manifest_path = out / MANIFEST
@@ -461,7 +559,15 @@ def check_directory(out: str | Path, plan: CampaignPlan) -> set[int] | None:
 
 
 def create_directory(out: str | Path, plan: CampaignPlan) -> None:
-    """Write the manifest and the chunk folder of a new campaign directory (checked by :func:`check_directory`)."""
+    """Write the manifest and the chunk folder of a new campaign directory (checked by :func:`check_directory`).
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    plan : CampaignPlan
+        The campaign.
+    """
     out, c = Path(out), plan.campaign
     manifest = {
         "spec_hash": plan.spec_hash,
@@ -493,7 +599,24 @@ def plan_from_directory(out: str | Path) -> CampaignPlan:
 
 
 def write_chunk(out: str | Path, chunk: int, table: Any, plan: CampaignPlan) -> Path:
-    """Write one chunk's table atomically (temporary file, then rename), with its provenance (module doc)."""
+    """Write one chunk's table atomically (temporary file, then rename), with its provenance (module doc).
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    chunk : int
+        Chunk index.
+    table : pandas.DataFrame
+        The chunk's table (:func:`run_chunk`).
+    plan : CampaignPlan
+        The campaign.
+
+    Returns
+    -------
+    Path
+        The chunk file written.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -505,7 +628,20 @@ def write_chunk(out: str | Path, chunk: int, table: Any, plan: CampaignPlan) -> 
 
 
 def assemble(out: str | Path, plan: CampaignPlan) -> Any:
-    """Concatenate every chunk file into ``results.parquet`` after checking each (run, controller) is there once."""
+    """Concatenate every chunk file into ``results.parquet`` after checking each (run, controller) is there once.
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign directory.
+    plan : CampaignPlan
+        The campaign.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The whole campaign table, sorted by run and controller (also written to ``results.parquet``).
+    """
     import pandas as pd
     import pyarrow as pa
     import pyarrow.parquet as pq

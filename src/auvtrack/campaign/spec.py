@@ -195,7 +195,22 @@ def _as_dists(values: Any) -> Any:
 
 
 def flatten(data: Mapping[str, Any], prefix: str = "", leaf=None) -> dict[str, Any]:
-    """Nested tables -> dotted keys (``{"a": {"b": 1}}`` -> ``{"a.b": 1}``); ``leaf(value)`` stops descending."""
+    """Nested tables -> dotted keys (``{"a": {"b": 1}}`` -> ``{"a.b": 1}``); ``leaf(value)`` stops descending.
+
+    Parameters
+    ----------
+    data : mapping
+        Nested tables.
+    prefix : str
+        Dotted path of ``data`` itself (prepended to every key).
+    leaf : callable, optional
+        ``leaf(value) -> bool``: treat a mapping as a value (e.g. a distribution table) instead of descending into it.
+
+    Returns
+    -------
+    dict
+        ``{dotted key: value}``.
+    """
     out: dict[str, Any] = {}
     for key, value in data.items():
         path = f"{prefix}.{key}" if prefix else str(key)
@@ -346,6 +361,18 @@ def sample_run(campaign: Campaign, run: int) -> dict[str, float]:
     """The sampled parameters of run ``run``: ``{column: value}`` (vehicle entries are scale factors).
 
     Depends only on ``(campaign.seed, run, column)`` (common random numbers, see the module doc).
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign.
+    run : int
+        Run index, ``0 <= run < campaign.runs``.
+
+    Raises
+    ------
+    IndexError
+        If ``run`` is out of range.
     """
     if not 0 <= run < campaign.runs:
         raise IndexError(f"run {run} out of range (0..{campaign.runs - 1})")
@@ -353,7 +380,20 @@ def sample_run(campaign: Campaign, run: int) -> dict[str, float]:
 
 
 def sample_table(campaign: Campaign, runs: Iterable[int] | None = None):
-    """The sampled parameters of many runs as a DataFrame indexed by run (for inspection and tests)."""
+    """The sampled parameters of many runs as a DataFrame indexed by run (for inspection and tests).
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign.
+    runs : iterable of int, optional
+        Run indices; default every run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run (index ``run``), one column per varied parameter, as in :func:`sample_run`.
+    """
     import pandas as pd
 
     idx = list(range(campaign.runs) if runs is None else runs)
@@ -379,7 +419,24 @@ def shipped_campaigns() -> list[str]:
 
 
 def campaign_from_dict(data: Mapping[str, Any], base_dir: str | Path | None = None) -> Campaign:
-    """Validate raw campaign data; a relative scenario path is resolved against ``base_dir`` if it exists there."""
+    """Validate raw campaign data; a relative scenario path is resolved against ``base_dir`` if it exists there.
+
+    Parameters
+    ----------
+    data : mapping
+        Raw campaign tables (as read from TOML).
+    base_dir : str or Path, optional
+        Directory of the campaign file.
+
+    Returns
+    -------
+    Campaign
+
+    Raises
+    ------
+    ConfigError
+        If a field is missing, unknown or invalid.
+    """
     data = dict(data)
     sc = data.get("scenario")
     if isinstance(sc, str) and base_dir is not None:
@@ -394,6 +451,17 @@ def load_campaign(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
 
     ``overrides`` are dotted assignments applied before validation, e.g. ``{"runs": 20}`` or
     ``{"overrides.simulation.duration": 10}``. A malformed file raises :class:`ConfigError` naming the field.
+
+    Parameters
+    ----------
+    source : str or Path
+        Campaign file path, or a shipped name.
+    overrides : mapping or iterable of str, optional
+        Dotted assignments (``{"runs": 20}`` or ``["runs=20"]``).
+
+    Returns
+    -------
+    Campaign
     """
     from auvtrack.scenarios.loader import apply_overrides
 
@@ -407,6 +475,18 @@ def spec_hash(campaign: Campaign, scenario_data: Mapping[str, Any]) -> str:
 
     Covers the controllers, runs, seed, distributions and the fully resolved base scenario (after overrides and
     its controller library), not the chunk size (results do not depend on it), the name or the report settings.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign.
+    scenario_data : mapping
+        The fully resolved base scenario data.
+
+    Returns
+    -------
+    str
+        Hex digest (64 characters).
     """
     keyed = {
         "controllers": campaign.controllers,
