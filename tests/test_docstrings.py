@@ -87,15 +87,7 @@ ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
 }
 # 2. Backlog: modules this change could edit but whose missing summaries / Parameters sections were not written
 #    yet (issue 10 repaired the orphaned lines everywhere and completed auvtrack.fuzzy first). Shrink, never grow.
-ALLOW_BACKLOG: dict[str, set[str]] = {
-    "sensitivity.py": {
-        "Alternative",
-        "ExperimentSensitivity.pairs",
-        "SensitivityReport.table",
-        "classify",
-        "pair_outcome",
-    },
-}
+ALLOW_BACKLOG: dict[str, set[str]] = {}
 ALLOW = {**ALLOW_DO_NOT_EDIT, **ALLOW_BACKLOG}
 
 

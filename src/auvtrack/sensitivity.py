@@ -76,8 +76,11 @@ Overrides = Mapping[str, Any] | Callable[[Scenario], dict[str, Any]]
 
 @dataclass(frozen=True)
 class Alternative:
-    """One alternative value of an open choice: a label and its overrides (a dict, or a function of the
-    scenario giving the dict when the keys or values depend on it)."""
+    """One alternative value of an open choice: a label and its overrides.
+
+    The overrides are a dict of dotted scenario overrides, or a function of the scenario giving the dict when the
+    keys or values depend on it.
+    """
 
     label: str
     overrides: Overrides
@@ -216,8 +219,22 @@ CHOICES: tuple[Choice, ...] = (
 
 
 def classify(baseline: str, variant: str) -> str:
-    """Outcome of a pair whose verdict goes from ``baseline`` to ``variant`` (verdict texts of
-    :func:`auvtrack.comparison.verdict`): survives, flips, weakens or appears (see module doc)."""
+    """Outcome of a pair whose verdict goes from ``baseline`` to ``variant``: survives, flips, weakens or appears.
+
+    See the module doc for the four outcomes.
+
+    Parameters
+    ----------
+    baseline : str
+        Verdict text of :func:`auvtrack.comparison.verdict` under the shipped choices.
+    variant : str
+        Verdict text under the alternative.
+
+    Returns
+    -------
+    str
+        ``"survives"``, ``"flips"``, ``"weakens"`` or ``"appears"``.
+    """
     base_sig, var_sig = baseline.endswith("better"), variant.endswith("better")
     if baseline == variant:
         return "survives"
@@ -231,7 +248,24 @@ def classify(baseline: str, variant: str) -> str:
 
 
 def pair_outcome(baseline: PairVerdict, variant: PairVerdict, *, diverged: bool = False, unstable: bool = False) -> str:
-    """Outcome of one pair: ``diverged`` and ``unstable`` first, else :func:`classify` of the verdicts."""
+    """Outcome of one pair: ``diverged`` and ``unstable`` first, else :func:`classify` of the verdicts.
+
+    Parameters
+    ----------
+    baseline : PairVerdict
+        The pair's verdict under the shipped choices.
+    variant : PairVerdict
+        Its verdict under the alternative.
+    diverged : bool
+        A run of either controller diverged under the alternative.
+    unstable : bool
+        The alternative makes either controller fail the stability gate.
+
+    Returns
+    -------
+    str
+        ``"diverged"``, ``"unstable"`` or an outcome of :func:`classify`.
+    """
     if diverged:
         return "diverged"
     if unstable:
@@ -284,6 +318,7 @@ class ExperimentSensitivity:
 
     @property
     def pairs(self) -> list[str]:
+        """The compared pairs of the baseline, as ``"A vs B"`` keys."""
         return [_pair_key(p) for p in self.baseline.pairs]
 
 
@@ -315,8 +350,11 @@ class SensitivityReport:
         return sorted(seen, key=lambda k: order.get(k, len(order)))
 
     def table(self) -> list[dict[str, str]]:
-        """One row per experiment and pair: ``experiment``, ``pair``, ``baseline`` (verdict) and one key per
-        alternative (:meth:`columns`) holding the outcome, or ``"n/a"`` where the choice does not apply."""
+        """One row per experiment and pair, with the outcome under each alternative.
+
+        Keys: ``experiment``, ``pair``, ``baseline`` (verdict) and one key per alternative (:meth:`columns`) holding
+        the outcome, or ``"n/a"`` where the choice does not apply.
+        """
         cols = self.columns()
         rows = []
         for e in self.experiments:
