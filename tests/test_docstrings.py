@@ -60,11 +60,6 @@ ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
     "cli.py": {"certify", "reproduce", "run", "sensitivity", "tune"},
     "comparison.py": {"draw_overrides", "draw_scenarios", "normalised_effort", "verdict"},
     "experiments.py": {"ExperimentOutcome.nrmse", "run_experiment", "tracked_error"},
-    "scenarios/loader.py": {"apply_overrides", "load_scenario", "read_toml"},
-    "sim/kernel.py": {"rk4_step", "simulate_one"},
-    "sim/limits.py": {"check_memory"},
-    "sim/result.py": {"summarize_accumulators"},
-    "sim/runner.py": {"run_batch_specs", "run_packed"},
     "tuning.py": {
         "candidate_spec",
         "gate_violation",

@@ -61,6 +61,20 @@ def read_toml(source: str | Path, field: str = "scenario") -> tuple[dict[str, An
     """Raw data and path of a scenario (or library) file: a path, or a shipped name such as ``paper/speed``.
 
     ``field`` names the file in errors (``scenario``, ``controllers_from``).
+
+    Parameters
+    ----------
+    source : str or Path
+        Path, or shipped name.
+    field : str
+        Config field naming the file in errors (``scenario``, ``controllers_from``).
+
+    Returns
+    -------
+    data : dict
+        The file's tables.
+    path : str
+        The file read.
     """
     path = locate_data_file(source, field, _package_file, shipped_scenarios)
     return read_toml_file(path, field), str(path)
@@ -113,7 +127,21 @@ def _check_key(key: str, shown: str) -> None:
 
 
 def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterable[str] | None) -> dict[str, Any]:
-    """A copy of ``data`` with dotted-path overrides applied."""
+    """A copy of ``data`` with dotted-path overrides applied.
+
+    Parameters
+    ----------
+    data : dict
+        Raw scenario (or campaign) tables; not modified.
+    overrides : mapping, iterable of str, or None
+        ``{"simulation.duration": 10}`` or ``["simulation.duration=10"]`` (values in the fields' units: SI, or
+        degrees where a field says so).
+
+    Returns
+    -------
+    dict
+        The overridden copy (``data`` itself if there are no overrides).
+    """
     if not overrides:
         return data
     if isinstance(overrides, str):  # one string is not a list of overrides (it would be read letter by letter)
@@ -181,6 +209,18 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
 
 
 def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Scenario:
-    """Read, override and validate a scenario file (path or shipped name such as ``"paper/speed"``)."""
+    """Read, override and validate a scenario file (path or shipped name such as ``"paper/speed"``).
+
+    Parameters
+    ----------
+    source : str or Path
+        Path, or shipped name.
+    overrides : mapping, iterable of str, or None
+        Dotted assignments (see :func:`apply_overrides`).
+
+    Returns
+    -------
+    Scenario
+    """
     data, _ = read_toml(source)
     return scenario_from_dict(apply_overrides(data, overrides))

@@ -111,8 +111,30 @@ def _rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, out):
 
 @njit(cache=True, _nrt=False)
 def rk4_step(t, s, h, tau_u, tau_q, tau_r, p, d, t0, k1, k2, k3, k4, tmp):
-    """One classical RK4 step of size h [s] of the model (+ disturbance, phase reference t0 [s]) with the inputs
-    held; s updated in place."""
+    """One classical RK4 step of size h [s] of the model (with the disturbance), inputs held, ``s`` in place.
+
+    Parameters
+    ----------
+    t : float
+        Time at the start of the step [s].
+    s : ndarray, shape (10,)
+        State ``[x, y, z, theta, psi, u, v, w, q, r]`` [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s]; advanced
+        in place.
+    h : float
+        Step size [s].
+    tau_u : float
+        Surge thrust [N], held over the step.
+    tau_q, tau_r : float
+        Pitch and yaw moments [N m], held over the step.
+    p : ndarray, shape (N_PARAMS,)
+        Packed plant parameters.
+    d : ndarray, shape (N_DIST,)
+        Packed disturbance.
+    t0 : float
+        Phase reference of the waves [s] (negative: not started).
+    k1, k2, k3, k4, tmp : ndarray, shape (10,)
+        Scratch (contents overwritten).
+    """
     n = s.shape[0]
     _rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, k1)
     for i in range(n):
@@ -143,7 +165,48 @@ def _diverged(s):
 
 @njit(cache=True)
 def simulate_one(x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc):
-    """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows."""
+    """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows.
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (10,)
+        Initial state ``[x, y, z, theta, psi, u, v, w, q, r]`` [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s].
+    p : ndarray, shape (N_PARAMS,)
+        Packed plant parameters.
+    pc : ndarray, shape (N_PARAMS,)
+        Packed parameters of the controller's model (DFFL); usually the nominal vehicle.
+    a : ndarray, shape (N_ACT,)
+        Packed actuators.
+    ctl : ndarray, shape (4, N_CP)
+        Packed loop parameters (speed, depth, pitch, heading).
+    bank : FuzzyBank
+        Compiled fuzzy systems of the loops.
+    ref : ndarray, shape (n_steps, N_REF)
+        Sampled reference, in SI units (m, m/s, rad).
+    d : ndarray, shape (N_DIST,)
+        Packed disturbance.
+    g : ndarray, shape (N_GUID,)
+        Guidance settings.
+    ts : float
+        Sample time [s].
+    n_sub : int
+        RK4 steps per sample.
+    n_steps : int
+        Number of samples.
+    rec_every : int
+        Record stride, in samples.
+    rec_s : ndarray, shape (n_rec, 10)
+        Recorded states (out; ``n_rec`` may be 0).
+    rec_g : ndarray, shape (n_rec, N_SIG)
+        Recorded signals (out).
+    acc : ndarray, shape (N_ACC,)
+        Accumulators (out).
+
+    Returns
+    -------
+    ndarray, shape (10,)
+        Final state.
+    """
     s = x0.copy()
     work = np.zeros((8, 10))  # k1, k2, k3, k4, tmp (RK4); act, achievable (actuators)
     cs = np.zeros((N_LOOPS, N_CS))

@@ -71,6 +71,24 @@ def check_memory(sim: Any, n_runs: int, *, record: bool = True, n_references: in
 
     Called before anything is allocated; returns the estimate [bytes] when it fits. ``what`` says what needs the
     memory in the message (e.g. ``"each chunk of the campaign"``).
+
+    Parameters
+    ----------
+    sim : Simulation
+        Duration, sample time and record stride of the runs.
+    n_runs : int
+        Number of runs simulated at once.
+    record : bool
+        The trajectories are recorded.
+    n_references : int
+        Number of distinct sampled references held.
+    what : str
+        What needs the memory, for the message.
+
+    Returns
+    -------
+    int
+        The estimate [bytes].
     """
     need = estimate_bytes(sim, n_runs, record=record, n_references=n_references)
     limit = max_memory_gb()

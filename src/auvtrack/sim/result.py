@@ -48,6 +48,21 @@ def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True)
     path) and ``rms_tracking_3d`` is the RMS of sqrt((y - f(x))^2 + (z_ref - z)^2), the tracked errors of
     :mod:`auvtrack.experiments`. ``tracks_path=False`` (no reference path) reports all position errors as NaN: they
     would be distances to the origin.
+
+    Parameters
+    ----------
+    acc : ndarray, shape (N_ACC,)
+        The kernel's accumulators of the run.
+    ts : float
+        Sample time [s].
+    tracks_path : bool
+        The run has a reference path (else position errors are NaN).
+
+    Returns
+    -------
+    dict
+        Metric name -> value: RMS errors and IAE in the loops' units (m/s, m, rad; IAE times s), efforts,
+        saturation fractions [-], ``diverged`` (bool) and ``simulated_time`` [s].
     """
     n = max(acc[A_STEPS], 1.0)
     out: dict[str, float] = {}

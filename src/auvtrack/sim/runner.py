@@ -118,7 +118,30 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
 
 
 def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
-    """Call the kernel on packed arrays. Returns (time, rec_states, rec_signals, acc, final)."""
+    """Call the kernel on packed arrays. Returns (time, rec_states, rec_signals, acc, final).
+
+    Parameters
+    ----------
+    arrays : dict
+        Kernel arrays (:func:`pack_runs`).
+    sim : Simulation
+        Sample time, substeps, duration and record stride.
+    record : bool
+        Record the trajectories (else only accumulators and final states).
+
+    Returns
+    -------
+    time : ndarray, shape (n_rec,)
+        Recording times [s].
+    rec_s : ndarray, shape (N, n_rec, 10)
+        Recorded states (SI units).
+    rec_g : ndarray, shape (N, n_rec, N_SIG)
+        Recorded signals.
+    acc : ndarray, shape (N, N_ACC)
+        Accumulators.
+    final : ndarray, shape (N, 10)
+        Final states.
+    """
     check_memory(sim, len(arrays["x0"]), record=record)  # refuse an oversized run before allocating anything
     n = arrays["x0"].shape[0]
     n_steps = sim.n_steps
@@ -139,7 +162,17 @@ def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
 
 
 def run_batch_specs(specs: Sequence[RunSpec], sim: Simulation, record: bool = True) -> list[Result]:
-    """Simulate every run in one kernel call and return one labelled :class:`Result` each."""
+    """Simulate every run in one kernel call and return one labelled :class:`Result` each.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs.
+    sim : Simulation
+        Sample time, substeps, duration and record stride.
+    record : bool
+        Record the trajectories.
+    """
     time, rec_s, rec_g, acc, _ = run_packed(pack_runs(specs), sim, record)
     return [
         Result(
