@@ -261,6 +261,8 @@ def run(
     # every output path is checked to stay inside --out before anything is simulated or written
     _run_targets(sc.name, controller or sc.compare, out, fmt)
     summary_file, figure_file = output_path(out, f"{sc.name}_summary.json"), output_path(out, f"{sc.name}.png")
+    if sc.stability_gate == "report":  # the scenario exists to show an instability: run it, but say so
+        typer.echo(f"note: {sc.name} runs with stability_gate = 'report' (see `auvtrack certify`)", err=True)
     outcome = run_experiment(sc, list(controller) if controller else None, n_draws=draws)
     written = _write_runs(outcome, out, fmt)
     summary = experiment_summary(outcome)
