@@ -58,8 +58,6 @@ _RULE_LINE = re.compile(r"[-=~^+*#:|. ]*([-=~^+*#])\1\1[-=~^+*#:|. ]*")  # under
 # 1. Modules other engineers are editing right now (not to be touched by the docstring repair of issue 10).
 ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
     "cli.py": {"certify", "reproduce", "run", "sensitivity", "tune"},
-    "comparison.py": {"draw_overrides", "draw_scenarios", "normalised_effort", "verdict"},
-    "experiments.py": {"ExperimentOutcome.nrmse", "run_experiment", "tracked_error"},
     "tuning.py": {
         "candidate_spec",
         "gate_violation",
@@ -68,16 +66,6 @@ ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
         "tune_all",
         "tuning_case",
         "write_tuned",
-    },
-    # being split from control/stability.py into this package right now: one entry for the whole package
-    "control/stability/": {
-        "closed_loop_poles",
-        "depth_cascade_is_stable",
-        "depth_cascade_poles",
-        "loop_state_matrix",
-        "pid_loop_is_stable",
-        "routh_slacks",
-        "stability_margin",
     },
 }
 # 2. Backlog: modules this change could edit but whose missing summaries / Parameters sections were not written

@@ -62,7 +62,24 @@ def _jitter_profile(profile: Mapping[str, Any], rng: np.random.Generator, jitter
 def draw_overrides(
     scenario: Scenario, rng: np.random.Generator, *, step_jitter: float = STEP_JITTER, offset: float = OFFSET
 ) -> dict[str, Any]:
-    """The overrides of one seeded draw of ``scenario`` (see module doc); deterministic given ``rng``'s state."""
+    """The overrides of one seeded draw of ``scenario`` (see module doc); deterministic given ``rng``'s state.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The nominal scenario.
+    rng : numpy.random.Generator
+        Source of the draw.
+    step_jitter : float
+        Half-width of the uniform jitter of the reference step times [s].
+    offset : float
+        Half-width of the uniform lateral start offset [m].
+
+    Returns
+    -------
+    dict
+        Dotted scenario overrides (angles in degrees, as the scenario fields take them).
+    """
     data = scenario.model_dump(mode="json", exclude_none=True)
     out: dict[str, Any] = {}
     waves = scenario.disturbance.waves
@@ -84,7 +101,19 @@ def draw_overrides(
 
 
 def draw_scenarios(scenario: Scenario, n_draws: int, seed: int, **kwargs: Any) -> list[Scenario]:
-    """``n_draws`` seeded variations of ``scenario``; draw i depends only on (seed, i)."""
+    """``n_draws`` seeded variations of ``scenario``; draw i depends only on (seed, i).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The nominal scenario.
+    n_draws : int
+        Number of draws.
+    seed : int
+        Seed of the draws.
+    **kwargs
+        Passed on to :func:`draw_overrides` (``step_jitter`` [s], ``offset`` [m]).
+    """
     base = scenario.model_dump(mode="json", exclude_none=True)
     return [
         scenario_from_dict(apply_overrides(base, draw_overrides(scenario, np.random.default_rng([seed, i]), **kwargs)))
@@ -147,7 +176,23 @@ class DrawComparison:
 
 
 def verdict(a: str, b: str, lo: float, hi: float, delta: float = 0.0) -> str:
-    """The verdict text for a 95 % interval [lo, hi] of mean(RMSE_a - RMSE_b) with practical margin ``delta``."""
+    """The verdict text for a 95 % interval [lo, hi] of mean(RMSE_a - RMSE_b) with practical margin ``delta``.
+
+    Parameters
+    ----------
+    a, b : str
+        Names of the two controllers.
+    lo, hi : float
+        The 95 % interval of the mean paired difference, in the metric's unit (m or rad).
+    delta : float
+        Practical-equivalence margin, same unit (>= 0).
+
+    Returns
+    -------
+    str
+        ``"<a> better"``, ``"<b> better"``, ``"equivalent"`` or ``"not distinguishable"`` (with a reason if no finite
+        pairs).
+    """
     if not (np.isfinite(lo) and np.isfinite(hi)):
         return "not distinguishable (no finite pairs)"
     if hi < -delta:
@@ -160,8 +205,24 @@ def verdict(a: str, b: str, lo: float, hi: float, delta: float = 0.0) -> str:
 
 
 def normalised_effort(summary: Mapping[str, float], scenario: Scenario) -> float:
-    """Mean actuator use as a fraction of the limits: (int |tau_u|/tau_u_max + int |tau_r|/tau_r_max
-    + int |tau_q|/M_max) dt / duration, over the active actuators; 0 = idle, 1 = one actuator saturated always."""
+    """Mean actuator use as a fraction of the limits, summed over the active actuators.
+
+    ``(int |tau_u|/tau_u_max + int |tau_r|/tau_r_max + int |tau_q|/M_max) dt / duration``, over the active
+    actuators; 0 = idle, 1 = one actuator saturated always.
+
+    Parameters
+    ----------
+    summary : mapping
+        Run summary (:func:`auvtrack.sim.result.summarize_accumulators`): ``effort_tau_u`` [N s],
+        ``effort_tau_q``, ``effort_tau_r`` [N m s] and ``simulated_time`` [s].
+    scenario : Scenario
+        The run's scenario (actuator limits, active loops).
+
+    Returns
+    -------
+    float
+        Normalised effort [-].
+    """
     a = scenario.actuators
     limits = {"tau_u": a.tau_u_max, "tau_q": a.pitch_moment_limit(scenario.reference.speed.value or 1.0),
               "tau_r": a.tau_r_max}  # fmt: skip

@@ -35,7 +35,20 @@ _STEP_CHANNEL = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}
 
 
 def tracked_error(result: Result, scenario: Scenario) -> np.ndarray:
-    """The error signal whose RMSE the experiment reports (see module doc)."""
+    """The error signal whose RMSE the experiment reports (see module doc).
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+    scenario : Scenario
+        Its scenario (``scenario.metric`` picks the signal).
+
+    Returns
+    -------
+    ndarray, shape (n_rec,)
+        The error at the recorded samples, in m/s (speed), m (depth, path metrics) or rad (heading).
+    """
     kind = scenario.metric
     if kind == "speed":
         return result["e_speed"]
@@ -63,9 +76,12 @@ class ExperimentOutcome:
     draws: DrawComparison | None = None
 
     def nrmse(self) -> dict[str, float]:
-        """Sum-to-one normalised RMSE (paper-notes section 4) over the controllers the paper compares (the keys of
-        the scenario's ``paper_nrmse``; all compared controllers if it has none). ``PIDpaper`` (the paper's printed
-        gains) is reported beside them but is not one of the three: the fair comparison uses the retuned PID."""
+        """Sum-to-one normalised RMSE (paper-notes section 4) over the controllers the paper compares.
+
+        Those are the keys of the scenario's ``paper_nrmse`` (all compared controllers if it has none).
+        ``PIDpaper`` (the paper's printed gains) is reported beside them but is not one of the three: the fair
+        comparison uses the retuned PID.
+        """
         names = [k for k in self.scenario.paper_nrmse if k in self.table] or list(self.table)
         rmses = {k: self.table[k]["rmse"] for k in names}
         if not any(v > 0 for v in rmses.values()):  # e.g. a run that ends before its first step: no shares
@@ -113,6 +129,17 @@ def run_experiment(
 
     The nominal run (the scenario as written) gives the trajectories, figures and the paper-format table; with
     ``n_draws >= 2`` the controllers are also compared over seeded draws (:mod:`auvtrack.comparison`).
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The experiment, or the path / shipped name of its file.
+    controllers : list of str, optional
+        Compared controllers; default the scenario's.
+    n_draws : int
+        Number of seeded draws for the comparison (< 2: nominal run only).
+    seed : int
+        Seed of the draws.
     """
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     results = run_batch_specs(scenario_runs(sc, controllers), sc.simulation)

@@ -144,7 +144,25 @@ def depth_cascade_poles(
     heave: bool = False,
     inner_derivative: str = "error",
 ) -> np.ndarray:
-    """Poles [1/s] of the depth cascade: eigenvalues of :func:`depth_cascade_matrix` (complex ndarray)."""
+    """Poles [1/s] of the depth cascade: eigenvalues of :func:`depth_cascade_matrix` (complex ndarray).
+
+    Parameters
+    ----------
+    outer : (kp, ki, kd)
+        Depth PID, Kp [rad/m], Ki [rad/(m s)], Kd [rad s/m].
+    inner : (kp, ki, kd)
+        Pitch PID, Kp [N m/rad], Ki [N m/(rad s)], Kd [N m s/rad].
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Cruise speed U0 [m/s].
+    tf : float
+        Derivative filter time constant [s] of both loops (0 = ideal derivatives).
+    heave : bool
+        Include the heave velocity.
+    inner_derivative : {"error", "measurement"}
+        The inner derivative acts on ``e_theta`` or on ``-theta`` (derivative on measurement).
+    """
     a = depth_cascade_matrix(outer, inner, params, speed=speed, tf=tf, heave=heave, inner_derivative=inner_derivative)
     return np.linalg.eigvals(a).astype(complex)
 
@@ -162,6 +180,23 @@ def depth_cascade_is_stable(
     """Frozen-gain stability of the depth cascade: all eigenvalues of its state matrix have Re < 0.
 
     Numerical (floating-point eigenvalues), not an exact test; see :func:`depth_cascade_matrix`.
+
+    Parameters
+    ----------
+    outer : (kp, ki, kd)
+        Depth PID, Kp [rad/m], Ki [rad/(m s)], Kd [rad s/m].
+    inner : (kp, ki, kd)
+        Pitch PID, Kp [N m/rad], Ki [N m/(rad s)], Kd [N m s/rad].
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Cruise speed U0 [m/s].
+    tf : float
+        Derivative filter time constant [s] of both loops (0 = ideal derivatives).
+    heave : bool
+        Include the heave velocity.
+    inner_derivative : {"error", "measurement"}
+        The inner derivative acts on ``e_theta`` or on ``-theta`` (derivative on measurement).
     """
     poles = depth_cascade_poles(
         outer, inner, params, speed=speed, tf=tf, heave=heave, inner_derivative=inner_derivative

@@ -147,6 +147,20 @@ def routh_slacks(
     coefficient's slack is ``a_i / sum|terms of a_i|`` (e.g. ``(d+Kp) / (|d|+|Kp|)``); a determinant's slack
     is ``Delta / permanent(|H|)``. Both lie in [-1, 1] and do not depend on units.
 
+    Parameters
+    ----------
+    channel : {"surge", "pitch", "yaw"}
+        The loop.
+    kp, ki, kd : float
+        PID gains (units of the channel: surge Kp [N s/m], Ki [N/m], Kd [kg]; pitch and yaw Kp [N m/rad],
+        Ki [N m/(rad s)], Kd [N m s/rad]).
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Surge operating speed U0 [m/s] for the surge damping (default 0: rest, ``d11 = -X_u``).
+    tf : float
+        Derivative filter time constant [s]; 0 is the paper's ideal derivative.
+
     Returns
     -------
     dict
@@ -173,6 +187,20 @@ def pid_loop_is_stable(
 
     Parameters are those of :func:`loop_polynomial`. Boundary cases (a pole on the imaginary axis) and
     ill-posed loops (``m11 + Kd <= 0`` in surge) are not stable.
+
+    Parameters
+    ----------
+    channel : {"surge", "pitch", "yaw"}
+        The loop.
+    kp, ki, kd : float
+        PID gains (units of the channel: surge Kp [N s/m], Ki [N/m], Kd [kg]; pitch and yaw Kp [N m/rad],
+        Ki [N m/(rad s)], Kd [N m s/rad]).
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Surge operating speed U0 [m/s] for the surge damping (default 0: rest, ``d11 = -X_u``).
+    tf : float
+        Derivative filter time constant [s]; 0 is the paper's ideal derivative.
     """
     _check_channel(channel)
     kp, ki, kd = _gains3((kp, ki, kd), "gains")
@@ -194,7 +222,22 @@ def closed_loop_poles(
     speed: float = 0.0,
     tf: float = 0.0,
 ) -> np.ndarray:
-    """Closed-loop poles [1/s] of one PID loop: the roots of :func:`loop_polynomial` (complex ndarray)."""
+    """Closed-loop poles [1/s] of one PID loop: the roots of :func:`loop_polynomial` (complex ndarray).
+
+    Parameters
+    ----------
+    channel : {"surge", "pitch", "yaw"}
+        The loop.
+    kp, ki, kd : float
+        PID gains (units of the channel: surge Kp [N s/m], Ki [N/m], Kd [kg]; pitch and yaw Kp [N m/rad],
+        Ki [N m/(rad s)], Kd [N m s/rad]).
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Surge operating speed U0 [m/s] for the surge damping (default 0: rest, ``d11 = -X_u``).
+    tf : float
+        Derivative filter time constant [s]; 0 is the paper's ideal derivative.
+    """
     return np.roots(loop_polynomial(channel, kp, ki, kd, params, speed=speed, tf=tf)).astype(complex)
 
 
@@ -239,7 +282,22 @@ def stability_margin(
     speed: float = 0.0,
     tf: float = 0.0,
 ) -> StabilityMargin:
-    """Decay rate and Routh slack of one PID loop (parameters of :func:`loop_polynomial`)."""
+    """Decay rate and Routh slack of one PID loop (parameters of :func:`loop_polynomial`).
+
+    Parameters
+    ----------
+    channel : {"surge", "pitch", "yaw"}
+        The loop.
+    kp, ki, kd : float
+        PID gains (units of the channel: surge Kp [N s/m], Ki [N/m], Kd [kg]; pitch and yaw Kp [N m/rad],
+        Ki [N m/(rad s)], Kd [N m s/rad]).
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Surge operating speed U0 [m/s] for the surge damping (default 0: rest, ``d11 = -X_u``).
+    tf : float
+        Derivative filter time constant [s]; 0 is the paper's ideal derivative.
+    """
     poles = closed_loop_poles(channel, kp, ki, kd, params, speed=speed, tf=tf)
     slacks = routh_slacks(channel, kp, ki, kd, params, speed=speed, tf=tf)
     binding = min(slacks, key=slacks.__getitem__)

@@ -83,6 +83,25 @@ def loop_state_matrix(
 
     Its eigenvalues are the roots of :func:`loop_polynomial`.
 
+    Parameters
+    ----------
+    channel : {"surge", "pitch", "yaw"}
+        The loop.
+    kp, ki, kd : float
+        PID gains (units of the channel: surge Kp [N s/m], Ki [N/m], Kd [kg]; pitch and yaw Kp [N m/rad],
+        Ki [N m/(rad s)], Kd [N m s/rad]).
+    params : VehicleParams
+        The vehicle.
+    speed : float
+        Surge operating speed U0 [m/s] for the surge damping (default 0: rest, ``d11 = -X_u``).
+    tf : float
+        Derivative filter time constant [s]; 0 is the paper's ideal derivative.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The closed-loop state matrix (its eigenvalues in [1/s]).
+
     Raises
     ------
     ConfigError
