@@ -58,15 +58,6 @@ _RULE_LINE = re.compile(r"[-=~^+*#:|. ]*([-=~^+*#])\1\1[-=~^+*#:|. ]*")  # under
 # 1. Modules other engineers are editing right now (not to be touched by the docstring repair of issue 10).
 ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
     "cli.py": {"certify", "reproduce", "run", "sensitivity", "tune"},
-    "tuning.py": {
-        "candidate_spec",
-        "gate_violation",
-        "search_space",
-        "start_point",
-        "tune_all",
-        "tuning_case",
-        "write_tuned",
-    },
 }
 # 2. Backlog: modules this change could edit but whose missing summaries / Parameters sections were not written
 #    yet (issue 10 repaired the orphaned lines everywhere and completed auvtrack.fuzzy first). Shrink, never grow.

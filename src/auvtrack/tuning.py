@@ -98,7 +98,23 @@ class Dim:
 
 
 def search_space(family: str, loop: str, base: LoopSpec) -> list[Dim]:
-    """The tuned parameters of ``family`` on ``loop``; ``base`` is the paper PID (PID) or K0 (FAPID)."""
+    """The tuned parameters of ``family`` on ``loop``; ``base`` is the paper PID (PID) or K0 (FAPID).
+
+    Parameters
+    ----------
+    family : {"PID", "FLC", "FAPID"}
+        The controller family.
+    loop : {"speed", "depth", "heading"}
+        The tuned loop.
+    base : LoopSpec
+        The paper PID of the loop (PID) or the FAPID's K0 (its tuned PID).
+
+    Returns
+    -------
+    list of Dim
+        The tuned parameters and their ranges, in the parameters' own units (gains in the loop's units, ``ke``
+        and ``kec`` in 1/(error unit) and 1/(error unit per s), ``frac_*`` [-]).
+    """
     if family == "PID":
         return [Dim(g, getattr(base, g) / PID_RANGE, getattr(base, g) * PID_RANGE) for g in PID_GAINS[loop]]
     e, ec = TYPICAL[loop]
@@ -113,7 +129,21 @@ def search_space(family: str, loop: str, base: LoopSpec) -> list[Dim]:
 
 
 def candidate_spec(family: str, loop: str, base: LoopSpec, dims: Sequence[Dim], x: np.ndarray) -> LoopSpec:
-    """The loop spec of one candidate point ``x`` in the unit cube."""
+    """The loop spec of one candidate point ``x`` in the unit cube.
+
+    Parameters
+    ----------
+    family : {"PID", "FLC", "FAPID"}
+        The controller family.
+    loop : {"speed", "depth", "heading"}
+        The tuned loop.
+    base : LoopSpec
+        The paper PID of the loop (PID) or the FAPID's K0 (its tuned PID).
+    dims : sequence of Dim
+        The search space (:func:`search_space`).
+    x : ndarray, shape (len(dims),)
+        The candidate point in the unit cube [-].
+    """
     v = {d.name: d.value(xi) for d, xi in zip(dims, x, strict=True)}
     if family == "PID":
         return base.model_copy(update=v)
@@ -130,10 +160,12 @@ def candidate_spec(family: str, loop: str, base: LoopSpec, dims: Sequence[Dim], 
 
 
 def start_point(dims: Sequence[Dim]) -> list[float]:
-    """CMA-ES's initial mean in the unit cube: the centre (for PID: the paper's gains), except FAPID's gain
-    increments, which start at zero: the PID the fuzzy layer improves. Started at the centre (dK = K0) the search
-    lost 1,920 of 1,920 heading proposals to the gate: the tuned PID sits near Ms = 2, so only a small box around it
-    is admissible."""
+    """CMA-ES's initial mean in the unit cube: the centre, except FAPID's gain increments, which start at zero.
+
+    The centre is the paper's gains for PID; zero increments are the PID the fuzzy layer improves. Started at the
+    centre (dK = K0) the search lost 1,920 of 1,920 heading proposals to the gate: the tuned PID sits near Ms = 2,
+    so only a small box around it is admissible.
+    """
     return [0.0 if d.name.startswith("frac_") else 0.5 for d in dims]
 
 
@@ -156,7 +188,17 @@ class TuningCase:
 
 
 def tuning_case(loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED) -> TuningCase:
-    """Build the tuning case of ``loop`` (see module doc)."""
+    """Build the tuning case of ``loop`` (see module doc).
+
+    Parameters
+    ----------
+    loop : {"speed", "depth", "heading"}
+        The tuned loop.
+    n_draws : int
+        Number of seeded draws of the case's scenario.
+    seed : int
+        Seed of the draws.
+    """
     # every active loop of the case takes the paper's printed gains (the pitch loop: the paper's per-degree inner
     # loop); none falls back to the library's tuned PID, so the tuning never depends on its own previous output
     active = load_scenario(TUNING_CASES[loop]).loops
@@ -231,6 +273,13 @@ def gate_violation(autopilot: Autopilot, case: TuningCase) -> float:
     one scores ``100 + 100 (rho - 1)`` (rho: the largest spectral radius over the vertices, capped at 1e3), so it
     ranks after every stable one. CMA-ES ranks a refused proposal by this, which leads the search back into the
     admissible set.
+
+    Parameters
+    ----------
+    autopilot : Autopilot
+        The candidate.
+    case : TuningCase
+        The tuning case (scenario, vehicle, actuators and sample time of the gate).
     """
     from auvtrack.control.gate import gate
 
@@ -328,7 +377,18 @@ def tune_all(
     loops: Sequence[str] = ("speed", "depth", "heading"),
     **kwargs: Any,
 ) -> list[TuneResult]:
-    """Tune every family on every loop in the protocol's order (PID first; see module doc)."""
+    """Tune every family on every loop in the protocol's order (PID first; see module doc).
+
+    Parameters
+    ----------
+    families : sequence of str
+        Families to tune. PID is always tuned first: the other families run with the tuned PID on the other loops,
+        and FAPID takes it as K0.
+    loops : sequence of str
+        Loops to tune.
+    **kwargs
+        Passed on to :func:`tune_loop` (``n_admissible``, ``seed``, ``progress``).
+    """
     cases = {lp: tuning_case(lp) for lp in loops}
     results: list[TuneResult] = []
     pid: dict[str, LoopSpec] = {}
@@ -382,7 +442,15 @@ def tuned_section(results: Sequence[TuneResult]) -> str:
 
 
 def write_tuned(results: Sequence[TuneResult], path: Path) -> None:
-    """Replace the tuned section of a controller library file."""
+    """Replace the tuned section of a controller library file.
+
+    Parameters
+    ----------
+    results : sequence of TuneResult
+        The tuned loops.
+    path : Path
+        The controller library file (TOML); everything from its tuned-section marker on is replaced.
+    """
     from auvtrack.io import atomic_write_text
 
     text = path.read_text()
