@@ -146,6 +146,7 @@ class DrawComparison:
     seed: int
     values: dict[str, np.ndarray]  # controller -> (n_draws,) RMSE
     effort: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) normalised effort
+    activity: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) actuator activity
     intervals: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # mean, lo, hi
     pairs: list[PairVerdict] = field(default_factory=list)
 
@@ -159,7 +160,12 @@ class DrawComparison:
             "n_draws": len(next(iter(self.values.values()))),
             "seed": self.seed,
             "controllers": {
-                k: {"mean": f(m), "ci95": [f(lo), f(hi)], "effort_mean": f(float(np.mean(self.effort[k])))}
+                k: {
+                    "mean": f(m),
+                    "ci95": [f(lo), f(hi)],
+                    "effort_mean": f(float(np.mean(self.effort[k]))),
+                    "activity_mean": f(float(np.mean(self.activity[k]))),
+                }
                 for k, (m, lo, hi) in self.intervals.items()
             },
             "pairs": [
@@ -223,11 +229,38 @@ def normalised_effort(summary: Mapping[str, float], scenario: Scenario) -> float
     float
         Normalised effort [-].
     """
+    return _per_limit(summary, scenario, "effort")
+
+
+def normalised_activity(summary: Mapping[str, float], scenario: Scenario) -> float:
+    """Actuator activity: total variation of each active actuator per second, as a fraction of its limit, summed.
+
+    ``(TV(tau_u)/tau_u_max + TV(tau_r)/tau_r_max + TV(tau_q)/M_max) / duration`` [1/s]: full-scale swings per second,
+    the effort term of the tuning cost. Unlike :func:`normalised_effort` it does not count the steady thrust that
+    holds cruise speed, so it tells which controller works its actuators harder.
+
+    Parameters
+    ----------
+    summary : mapping
+        Run summary: ``total_variation_tau_u`` [N], ``total_variation_tau_q``, ``total_variation_tau_r`` [N m] and
+        ``simulated_time`` [s].
+    scenario : Scenario
+        The run's scenario (actuator limits, active loops).
+
+    Returns
+    -------
+    float
+        Activity [1/s].
+    """
+    return _per_limit(summary, scenario, "total_variation")
+
+
+def _per_limit(summary: Mapping[str, float], scenario: Scenario, kind: str) -> float:
     a = scenario.actuators
     limits = {"tau_u": a.tau_u_max, "tau_q": a.pitch_moment_limit(scenario.reference.speed.value or 1.0),
               "tau_r": a.tau_r_max}  # fmt: skip
     active = {"tau_u": "speed", "tau_q": "pitch", "tau_r": "heading"}
-    total = sum(summary[f"effort_{name}"] / limits[name] for name, loop in active.items() if loop in scenario.loops)
+    total = sum(summary[f"{kind}_{name}"] / limits[name] for name, loop in active.items() if loop in scenario.loops)
     return float(total / max(summary["simulated_time"], 1e-12))
 
 
@@ -263,11 +296,15 @@ def compare_over_draws(
     key = TRACKED_ERROR_KEY[scenario.metric]
     values = {n: np.empty(n_draws) for n in names}
     effort = {n: np.empty(n_draws) for n in names}
+    activity = {n: np.empty(n_draws) for n in names}
     for k, res in enumerate(results):
         i, j = divmod(k, len(names))
         values[names[j]][i] = math.nan if res.diverged else res.summary[key]
         effort[names[j]][i] = normalised_effort(res.summary, draws[i])
-    out = DrawComparison(scenario=scenario.name, metric=scenario.metric, seed=seed, values=values, effort=effort)
+        activity[names[j]][i] = normalised_activity(res.summary, draws[i])
+    out = DrawComparison(
+        scenario=scenario.name, metric=scenario.metric, seed=seed, values=values, effort=effort, activity=activity
+    )
     zeros = np.zeros(n_draws)
     for n in names:
         out.intervals[n] = bootstrap_paired_difference(values[n], zeros, n_boot=n_boot, seed=seed)

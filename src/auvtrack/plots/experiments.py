@@ -149,8 +149,9 @@ def plot_pareto(outcomes: list[ExperimentOutcome]) -> Figure:
     """RMSE against actuator use, per experiment (a controller that wins by using more actuator is not better).
 
     One panel per experiment with draws: each controller's mean RMSE over the draws with its 95 % interval
-    (vertical bar) against its mean normalised effort (:func:`auvtrack.comparison.normalised_effort`: actuator use
-    as a fraction of the limits, averaged over time). Lower left is better on both counts.
+    (vertical bar) against its mean actuator activity (:func:`auvtrack.comparison.normalised_activity`: full-scale
+    swings of the active actuators per second; the steady cruise thrust does not count). Lower left is better on
+    both counts.
     """
     shown = [o for o in outcomes if o.draws is not None]
     n = max(len(shown), 1)
@@ -161,11 +162,11 @@ def plot_pareto(outcomes: list[ExperimentOutcome]) -> Figure:
         ax = fig.add_subplot(rows, cols, k + 1)
         unit = {"speed": "m/s", "heading": "rad"}.get(o.scenario.metric, "m")
         for name, (mean, lo, hi) in o.draws.intervals.items():
-            effort = float(np.mean(o.draws.effort[name]))
-            ax.errorbar([effort], [mean], yerr=[[mean - lo], [hi - mean]], fmt="o", color=_color(name), capsize=3,
+            activity = float(np.mean(o.draws.activity[name]))
+            ax.errorbar([activity], [mean], yerr=[[mean - lo], [hi - mean]], fmt="o", color=_color(name), capsize=3,
                         label=name)  # fmt: skip
         ax.set_title(f"{o.scenario.name} ({o.scenario.paper_section})", fontsize=10)
-        ax.set_xlabel("mean actuator use [fraction of limits]")
+        ax.set_xlabel("actuator activity [full-scale swings / s]")
         ax.set_ylabel(f"RMSE [{unit}]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
