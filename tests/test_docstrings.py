@@ -11,8 +11,7 @@ package promises. The three rules here are the ones the package does promise:
    section (a class with such an explicit ``__init__`` has one in the class or ``__init__`` docstring);
 3. no docstring has an orphaned-word line: the damage a bad re-wrap leaves (see :func:`orphaned_lines`).
 
-Modules whose owners are rewriting them right now are allow-listed below for rules 1-2 (rule 3 is never
-allow-listed); each entry says why. Delete an entry when its module is fixed: the test then enforces it.
+Every module of the package obeys all three rules; none is exempt.
 """
 
 from __future__ import annotations
@@ -21,8 +20,6 @@ import ast
 import re
 from dataclasses import dataclass
 from pathlib import Path
-
-import pytest
 
 import auvtrack
 
@@ -49,20 +46,6 @@ NUMPYDOC_SECTIONS = {
 FREE_TEXT_SECTIONS = {"Notes", "References", "Examples", "Warnings"}
 _LIST_ITEM = re.compile(r"^([-*+•]|\d+[.)]|\(?[a-z0-9]\)|#\.)\s")
 _RULE_LINE = re.compile(r"[-=~^+*#:|. ]*([-=~^+*#])\1\1[-=~^+*#:|. ]*")  # underline, table border, transition
-
-# --- allow-list for rules 1-2 (never for rule 3) --------------------------------------------------------------
-# Keys are paths relative to src/auvtrack; a key ending in "/" covers a package (stability.py is being split into
-# control/stability/, so both spellings are listed). Values are the names still missing a summary or Parameters
-# section, so the list says exactly what remains; an entry that no longer matches a defect fails the test (stale).
-#
-# 1. Modules other engineers are editing right now (not to be touched by the docstring repair of issue 10).
-ALLOW_DO_NOT_EDIT: dict[str, set[str]] = {
-    "cli.py": {"certify", "reproduce", "run", "sensitivity", "tune"},
-}
-# 2. Backlog: modules this change could edit but whose missing summaries / Parameters sections were not written
-#    yet (issue 10 repaired the orphaned lines everywhere and completed auvtrack.fuzzy first). Shrink, never grow.
-ALLOW_BACKLOG: dict[str, set[str]] = {}
-ALLOW = {**ALLOW_DO_NOT_EDIT, **ALLOW_BACKLOG}
 
 
 # --- the checker ----------------------------------------------------------------------------------------------
@@ -293,13 +276,6 @@ def package_modules() -> list[Path]:
     return sorted(p for p in PACKAGE_DIR.rglob("*.py") if "__pycache__" not in p.parts)
 
 
-def _allow_entry(rel: str) -> tuple[str, set[str]] | None:
-    for key, names in ALLOW.items():
-        if rel == key or (key.endswith("/") and rel.startswith(key)):
-            return key, names
-    return None
-
-
 def package_problems() -> list[Problem]:
     """Problems of every module of the package, paths relative to the package directory."""
     out = []
@@ -471,32 +447,10 @@ def test_there_are_modules_to_check():
 
 
 def test_no_orphaned_lines_anywhere():
-    # rule 3 has no allow-list
     bad = [str(p) for p in package_problems() if p.rule == "orphan"]
     assert not bad, "orphaned-word lines (re-flow the paragraph):\n" + "\n".join(bad)
 
 
 def test_public_api_has_summaries_and_parameters():
-    bad = []
-    for p in package_problems():
-        if p.rule == "orphan":
-            continue
-        entry = _allow_entry(p.path)
-        if entry is None or p.name not in entry[1]:
-            bad.append(str(p))
+    bad = [str(p) for p in package_problems() if p.rule != "orphan"]
     assert not bad, "\n".join(bad)
-
-
-def test_allow_list_is_not_stale():
-    found: dict[str, set[str]] = {key: set() for key in ALLOW}
-    for p in package_problems():
-        entry = _allow_entry(p.path)
-        if entry is not None and p.rule != "orphan":
-            found[entry[0]].add(p.name)
-    stale = {key: sorted(names - found[key]) for key, names in ALLOW.items() if names - found[key]}
-    assert not stale, f"fixed (or removed): delete these allow-list entries: {stale}"
-
-
-@pytest.mark.parametrize("key", sorted(ALLOW_DO_NOT_EDIT))
-def test_do_not_edit_entries_name_existing_modules(key):
-    assert (PACKAGE_DIR / key).exists(), key

@@ -15,6 +15,8 @@ import typer
 
 from auvtrack.errors import ConfigError
 
+# A command's docstring is its --help text up to a form feed (``\f``, cut by typer/click); the numpydoc
+# Parameters section after it is for readers of the source and the docstring check, not for --help.
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
@@ -159,7 +161,23 @@ def reproduce(
         int, typer.Option("--draws", help="Seeded draws per experiment for the intervals and verdicts (0: none).")
     ] = 24,
 ) -> None:
-    """Run the paper's six experiments with all their controllers and compare with the paper."""
+    """Run the paper's six experiments with all their controllers and compare with the paper.
+    \f
+    Parameters
+    ----------
+    only : list of str, optional
+        Experiments to run (default all six).
+    out : Path
+        Output directory.
+    json_file : Path, optional
+        Also write the JSON summary here.
+    figures : bool
+        Draw the figures.
+    fmt : {"parquet", "csv"}
+        Time-series format.
+    draws : int
+        Seeded draws per experiment for the intervals and verdicts (0: none, else >= 2).
+    """
     _check_reproduce_outputs(out, json_file)
     if draws == 1 or draws < 0:
         _fail(f"--draws: must be 0 or >= 2 (got {draws})")
@@ -239,7 +257,25 @@ def run(
         int, typer.Option("--draws", help="Seeded draws for intervals and verdicts (0: the nominal run only).")
     ] = 12,
 ) -> None:
-    """Run any scenario file and write its time series, metrics and figure."""
+    """Run any scenario file and write its time series, metrics and figure.
+    \f
+    Parameters
+    ----------
+    scenario : str
+        Scenario file (TOML) or shipped name.
+    controller : list of str, optional
+        Controllers to run (default the scenario's compare list).
+    out : Path
+        Output directory.
+    sets : list of str, optional
+        Dotted overrides ``key=value`` (values in the fields' units).
+    fmt : {"parquet", "csv"}
+        Time-series format.
+    figure : bool
+        Draw the figure.
+    draws : int
+        Seeded draws for intervals and verdicts (0: the nominal run only, else >= 2).
+    """
     from auvtrack.scenarios.loader import load_scenario
 
     if draws == 1 or draws < 0:
@@ -300,6 +336,26 @@ def certify(
     filters, zero-order hold and actuator lags; FAPID at every vertex of its gain box, FLC by its local
     linearisation (and its slope box as evidence), DFFL by its linearisation. Exit code 0 if every controller is
     stable, 1 if one is not, 2 for bad input.
+
+    \f
+    Parameters
+    ----------
+    scenario : str
+        Scenario file or shipped name whose controllers are certified.
+    controller : list of str, optional
+        Controllers (default the compared ones).
+    json_out : bool
+        Print JSON instead of the text.
+    ms_max : float
+        Robustness target: largest sensitivity peak Ms [-].
+    speed : float, optional
+        Cruise speed U0 [m/s] (default the largest reference speed of the scenario).
+    continuous : bool
+        Also the continuous-time certificates (Routh, vertices, LMI).
+    heave : bool
+        With ``continuous``: the depth cascade with heave.
+    tf : float
+        With ``continuous``: derivative filter time constant of the model [s].
     """
     import numpy as np
 
@@ -357,7 +413,15 @@ def tune(
         list[str] | None, typer.Option("--family", help="PID, FLC and/or FAPID (default all three).")
     ] = None,
 ) -> None:
-    """Re-run the fair tuning protocol of the PID, FLC and FAPID families (see auvtrack.tuning)."""
+    """Re-run the fair tuning protocol of the PID, FLC and FAPID families (see auvtrack.tuning).
+    \f
+    Parameters
+    ----------
+    write : bool
+        Rewrite the tuned section of the shipped controller library.
+    family : list of str, optional
+        Families to tune: PID, FLC and/or FAPID (default all three).
+    """
     from auvtrack import tuning
 
     families = list(family) if family else list(tuning.FAMILIES)
@@ -411,7 +475,21 @@ def sensitivity(
     json_file: Annotated[Path | None, typer.Option("--json", help="Also write the JSON report here.")] = None,
     gate: Annotated[bool, typer.Option("--gate/--no-gate", help="Re-run the stability gate on variants.")] = True,
 ) -> None:
-    """How robust is each verdict to the choices the paper leaves open (see auvtrack.sensitivity)?"""
+    """How robust is each verdict to the choices the paper leaves open (see auvtrack.sensitivity)?
+    \f
+    Parameters
+    ----------
+    only : list of str, optional
+        Experiments (default all six).
+    draws : int
+        Seeded draws per comparison (>= 2).
+    out : Path
+        Output directory.
+    json_file : Path, optional
+        Also write the JSON report here.
+    gate : bool
+        Re-run the stability gate on the variants.
+    """
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)
