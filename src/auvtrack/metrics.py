@@ -160,27 +160,6 @@ def _signal_on(name: str, x: Any, t: np.ndarray, *, batch: bool = False) -> np.n
     return a
 
 
-# The parameters every step figure shares. The docstrings now spell them out (the source-level docstring check,
-# tests/test_docstrings.py, cannot see a runtime substitution), so ``_step_doc`` no longer finds a placeholder.
-_STEP_PARAMETERS = """Parameters
-    ----------
-    t : array_like, shape (n,)
-        Sample times [s], strictly increasing, n >= 2.
-    y : array_like, shape (n,)
-        Response samples [unit].
-    t_step : float
-        Time of the step [s], in ``[t[0], t[-1])``.
-    y0, y1 : float
-        Level before and after the step [unit of ``y``]; ``y1 != y0``.
-    t_end : float, optional
-        End of the window [s], in ``(t_step, t[-1]]``; default ``t[-1]``."""
-
-
-def _step_doc(fn):
-    fn.__doc__ = fn.__doc__.replace("{step_parameters}", _STEP_PARAMETERS)
-    return fn
-
-
 def _step_window(t: Any, y: Any, t_step: Any, y0: Any, y1: Any, t_end: Any):
     """Validate the arguments of a step figure; return the window samples and the scalars."""
     t = _time(t)
@@ -543,7 +522,6 @@ def step_segments(t: Any, reference: Any, min_step: float = 1e-9) -> list[Step]:
     return [Step(starts[i], ends[i], float(r[first]), float(r[last + 1])) for i, (first, last) in enumerate(groups)]
 
 
-@_step_doc
 def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Time after ``t_step`` at which the response first covers 63.2 % (1 - 1/e) of the step from y0 to y1.
 
@@ -582,7 +560,6 @@ def tau63(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | No
     return float(tw[k - 1] + frac * (tw[k] - tw[k - 1]) - t_step)
 
 
-@_step_doc
 def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Effective time constant, the normalised area between the target and the response.
 
@@ -618,7 +595,6 @@ def effective_time_constant(t: Any, y: Any, t_step: float, y0: float, y1: float,
     return float(_trapz((y1 - yw) / (y1 - y0), tw))
 
 
-@_step_doc
 def overshoot(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float | None = None) -> float:
     """Peak excursion beyond y1 in the step direction, as a fraction of the step size.
 
@@ -649,7 +625,6 @@ def overshoot(t: Any, y: Any, t_step: float, y0: float, y1: float, t_end: float 
     return max(0.0, float(np.max(excess)))
 
 
-@_step_doc
 def settling_time(
     t: Any, y: Any, t_step: float, y0: float, y1: float, band: float = 0.02, t_end: float | None = None
 ) -> float:
