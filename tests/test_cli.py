@@ -271,3 +271,11 @@ def test_console_entry_point_exit_code_and_stderr(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ["error: simulation.duration: Input should be greater than 0 (got -5.0)"]
     assert not (tmp_path / "out").exists()
+
+
+def test_top_level_help_lists_one_summary_per_command(cli):
+    code, stdout, _ = cli("--help")
+    assert code == 0
+    for command in ("reproduce", "run", "certify", "tune", "campaign", "list", "sensitivity"):
+        assert command in stdout
+    assert "Parameters" not in stdout and "----------" not in stdout  # numpydoc sections stay out of the listing

@@ -7,6 +7,7 @@ A user's mistake (:class:`auvtrack.errors.ConfigError`) prints one line on stder
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -23,6 +24,21 @@ app = typer.Typer(
     help="Trajectory-tracking control of underactuated AUVs (Fan et al. 2025 and beyond).",
     pretty_exceptions_enable=False,
 )
+
+
+def _summary(fn) -> str:
+    """The first paragraph of a command's docstring: its line in ``auvtrack --help`` (typer would show it all)."""
+    first = re.split(r"\n\s*\n|\f", (fn.__doc__ or "").strip())[0]
+    return " ".join(first.split())
+
+
+def _command(**kwargs):
+    """``app.command`` with the short help taken from the docstring's first paragraph."""
+
+    def register(fn):
+        return app.command(short_help=_summary(fn), **kwargs)(fn)
+
+    return register
 
 
 def _version(value: bool) -> None:
@@ -150,7 +166,7 @@ def _verdict_table(outcomes):
     return table
 
 
-@app.command()
+@_command()
 def reproduce(
     only: Annotated[list[str] | None, typer.Option("--only", help="Run only these experiments (repeatable).")] = None,
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("out/reproduce"),
@@ -243,7 +259,7 @@ def _draw_reproduce_figures(outcomes, fig_dir: Path) -> None:
     _save_figure(plot_surge_time_constant(paper_auv()), fig_dir / "surge_time_constant.png")
 
 
-@app.command()
+@_command()
 def run(
     scenario: Annotated[str, typer.Argument(help="Scenario file (TOML) or shipped name such as paper/speed.")],
     controller: Annotated[
@@ -315,7 +331,7 @@ def run(
         console.print(f"wrote {p}")
 
 
-@app.command()
+@_command()
 def certify(
     scenario: Annotated[str, typer.Argument(help="Scenario whose controllers to certify.")] = "paper/comprehensive",
     controller: Annotated[
@@ -406,7 +422,7 @@ def certify(
         raise typer.Exit(1)
 
 
-@app.command()
+@_command()
 def tune(
     write: Annotated[bool, typer.Option("--write", help="Rewrite the tuned section of the shipped library.")] = False,
     family: Annotated[
@@ -452,13 +468,13 @@ def tune(
 def _mount_campaign() -> None:
     from auvtrack.cli_campaign import campaign_command
 
-    app.command(name="campaign")(campaign_command)
+    _command(name="campaign")(campaign_command)
 
 
 _mount_campaign()
 
 
-@app.command(name="list")
+@_command(name="list")
 def list_scenarios() -> None:
     """List the scenario files shipped with the package."""
     from auvtrack.scenarios.loader import load_scenario, shipped_scenarios
@@ -467,7 +483,7 @@ def list_scenarios() -> None:
         typer.echo(f"{name:24s} {load_scenario(name).description}")
 
 
-@app.command()
+@_command()
 def sensitivity(
     only: Annotated[list[str] | None, typer.Option("--only", help="Only these experiments (repeatable).")] = None,
     draws: Annotated[int, typer.Option("--draws", help="Seeded draws per comparison (>= 2).")] = 12,
