@@ -574,3 +574,12 @@ def test_deeply_nested_campaign_file_manifest_and_set(cli, tmp_path):
     refused(cli("run", "paper/speed", "--set", f"simulation.duration={deep}", "--out", tmp_path / "o"),
             "simulation.duration")  # fmt: skip
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(("value", "word"), [("185", "string"), (True, "boolean")])
+def test_vehicle_coefficients_have_strict_types_too(value, word):
+    from auvtrack.model import make_vehicle, paper_auv
+
+    with pytest.raises(ConfigError, match=f"vehicle.m: must be a number, not a {word}"):
+        make_vehicle({**paper_auv().model_dump(), "m": value})
+    assert make_vehicle({**paper_auv().model_dump(), "m": 185}).m == 185.0  # an integer is a number

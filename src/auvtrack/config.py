@@ -116,7 +116,20 @@ def _check(ann: Any, value: Any, field: str) -> Any:
     return plain(value)
 
 
-class Config(BaseModel):
+class StrictTypes(BaseModel):
+    """Pydantic model whose fields refuse wrong types (see the module doc): the base of every config, and of
+    :class:`auvtrack.model.VehicleParams`."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _strict_types(cls, data: Any) -> Any:
+        if not isinstance(data, Mapping):
+            return data
+        fields = cls.model_fields
+        return {k: _check(fields[k].annotation, v, k) if k in fields else plain(v) for k, v in data.items()}
+
+
+class Config(StrictTypes):
     """Frozen pydantic model: unknown keys, non-finite numbers and wrong types are rejected; errors are ConfigError.
 
     See the module doc for what "wrong types" means (booleans and strings are not numbers) and how command-line
@@ -130,11 +143,3 @@ class Config(BaseModel):
             super().__init__(**data)
         except ValidationError as exc:
             raise from_pydantic(exc, whole=type(self).__name__.lower()) from None
-
-    @model_validator(mode="before")
-    @classmethod
-    def _strict_types(cls, data: Any) -> Any:
-        if not isinstance(data, Mapping):
-            return data
-        fields = cls.model_fields
-        return {k: _check(fields[k].annotation, v, k) if k in fields else plain(v) for k, v in data.items()}

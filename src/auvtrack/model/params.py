@@ -17,8 +17,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from auvtrack.config import StrictTypes
 from auvtrack.errors import ConfigError, from_pydantic
 from auvtrack.io import read_toml_file
 
@@ -32,7 +33,7 @@ _ADDED_MASS = ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")
 _DAMPING = ("X_u", "Y_v", "Z_w", "M_q", "N_r", "X_uu", "Y_vv", "Z_ww", "M_qq", "N_rr")
 
 
-class VehicleParams(BaseModel):
+class VehicleParams(StrictTypes):
     """Rigid-body, added-mass, damping and hydrostatic coefficients of a 5-DOF AUV.
 
     All values SI. Signs follow SNAME: hydrodynamic derivatives are negative (<= 0).
