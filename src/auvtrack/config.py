@@ -117,8 +117,10 @@ def _check(ann: Any, value: Any, field: str) -> Any:
 
 
 class StrictTypes(BaseModel):
-    """Pydantic model whose fields refuse wrong types (see the module doc): the base of every config, and of
-    :class:`auvtrack.model.VehicleParams`."""
+    """Pydantic model whose fields refuse wrong types (see the module doc).
+
+    The base of every config, and of :class:`auvtrack.model.VehicleParams`.
+    """
 
     @model_validator(mode="before")
     @classmethod
