@@ -256,9 +256,7 @@ def normalised_activity(summary: Mapping[str, float], scenario: Scenario) -> flo
 
 
 def _per_limit(summary: Mapping[str, float], scenario: Scenario, kind: str) -> float:
-    a = scenario.actuators
-    limits = {"tau_u": a.tau_u_max, "tau_q": a.pitch_moment_limit(scenario.reference.speed.value or 1.0),
-              "tau_r": a.tau_r_max}  # fmt: skip
+    limits = scenario.actuators.limits(scenario.reference.speed.value or 1.0)
     active = {"tau_u": "speed", "tau_q": "pitch", "tau_r": "heading"}
     total = sum(summary[f"{kind}_{name}"] / limits[name] for name, loop in active.items() if loop in scenario.loops)
     return float(total / max(summary["simulated_time"], 1e-12))

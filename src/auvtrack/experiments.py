@@ -31,7 +31,35 @@ from auvtrack.sim.result import Result
 from auvtrack.sim.runner import run_batch_specs
 
 # the reference whose steps define the time constants, per metric
-_STEP_CHANNEL = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}
+STEP_CHANNEL = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}
+
+
+def run_step_metrics(result: Result, metric: str, sample_time: float) -> dict[str, Any] | None:
+    """:func:`auvtrack.metrics.step_metrics` of a run's set-point steps (speed or depth); None without a step.
+
+    The run starts with a step from the initial state to the first set-point: that state is prepended at
+    ``t = -sample_time`` so the first step counts too, at its true time t = 0.
+
+    Parameters
+    ----------
+    result : Result
+        A recorded run.
+    metric : {"speed", "depth"}
+        Which channel (u or z) and its reference.
+    sample_time : float
+        Spacing of the recorded samples [s].
+
+    Returns
+    -------
+    dict or None
+        The step metrics (per step and means), or None if the reference never steps during the run.
+    """
+    y_name, ref_name = STEP_CHANNEL[metric]
+    t, y, ref = result.time, result[y_name], result[ref_name]
+    ref_ext = np.concatenate([[y[0]], ref])
+    if not np.any(np.abs(np.diff(ref_ext)) > 1e-9):  # e.g. a run shorter than its first step
+        return None
+    return metrics.step_metrics(np.concatenate([[t[0] - sample_time], t]), np.concatenate([[y[0]], y]), ref_ext)
 
 
 def tracked_error(result: Result, scenario: Scenario) -> np.ndarray:
@@ -95,20 +123,17 @@ def _run_metrics(result: Result, error: np.ndarray, scenario: Scenario) -> dict[
     finite = np.isfinite(error)
     out["rmse"] = float(metrics.rmse(error)) if finite.all() else float("nan")
     out["iae"] = float(metrics.iae(error, t)) if finite.all() else float("nan")
-    if scenario.metric in _STEP_CHANNEL and finite.all():
-        y_name, ref_name = _STEP_CHANNEL[scenario.metric]
-        # the run starts with a step from the initial state to the first set-point: prepend that state at
-        # t = -Ts so the first step counts too, at its true time t = 0
-        y, ref = result[y_name], result[ref_name]
-        dt = scenario.simulation.sample_time
-        ref_ext = np.concatenate([[y[0]], ref])
-        if np.any(np.abs(np.diff(ref_ext)) > 1e-9):  # a run shorter than the first step has no time constant
-            steps = metrics.step_metrics(np.concatenate([[t[0] - dt], t]), np.concatenate([[y[0]], y]), ref_ext)
-            out["tau63"] = steps["tau63_mean"]
-            out["tau63_steps"] = steps["tau63"]
-            out["tau_effective"] = steps["effective_time_constant_mean"]
-            out["overshoot"] = steps["overshoot_max"]
-            out["settling_time"] = steps["settling_time_mean"]
+    steps = None
+    if scenario.metric in STEP_CHANNEL and finite.all():
+        steps = run_step_metrics(
+            result, scenario.metric, scenario.simulation.sample_time * scenario.simulation.record_every
+        )
+    if steps is not None:
+        out["tau63"] = steps["tau63_mean"]
+        out["tau63_steps"] = steps["tau63"]
+        out["tau_effective"] = steps["effective_time_constant_mean"]
+        out["overshoot"] = steps["overshoot_max"]
+        out["settling_time"] = steps["settling_time_mean"]
     # actuator use: the kernel's accumulators (one definition; campaigns report the same numbers): the integral of
     # |tau| as applied (zero-order hold, equal to metrics.control_effort of the recorded input), the fraction of
     # samples whose command was saturated, and the total variation of the applied input

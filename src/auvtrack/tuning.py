@@ -47,6 +47,7 @@ import numpy as np
 
 from auvtrack.comparison import draw_scenarios
 from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
+from auvtrack.experiments import STEP_CHANNEL, run_step_metrics
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.result import TRACKED_ERROR_KEY
@@ -77,7 +78,6 @@ _PENALTY = 1e3  # CMA-ES value of a refused or failed proposal, plus its gate vi
 GAIN_FLOOR = 0.1  # ... with the scheduled gains projected to >= 0.1 K0, so that no gain changes sign
 # the actuator of each loop: (summary suffix, how to get its limit from the scenario)
 _ACTUATOR = {"speed": "tau_u", "depth": "tau_q", "heading": "tau_r"}
-_STEP_SIGNALS = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}  # the cases with set-point steps
 
 
 @dataclass(frozen=True)
@@ -182,9 +182,7 @@ class TuningCase:
     @property
     def actuator_limit(self) -> float:
         """Limit of the loop's actuator (N or N m)."""
-        a = self.scenario.actuators
-        speed = self.scenario.reference.speed.value or 1.0
-        return {"speed": a.tau_u_max, "depth": a.pitch_moment_limit(speed), "heading": a.tau_r_max}[self.loop]
+        return self.scenario.actuators.limits(self.scenario.reference.speed.value or 1.0)[_ACTUATOR[self.loop]]
 
 
 def tuning_case(loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED) -> TuningCase:
@@ -210,42 +208,11 @@ def tuning_case(loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED) -
     return replace(case, reference_rmse=rmse[0])
 
 
-def max_overshoot(result, metric: str, sample_time: float) -> float:
-    """Largest overshoot (fraction of the step) over the set-point steps of a speed or depth run; 0 without steps.
-
-    As :mod:`auvtrack.experiments` measures it: the initial state is prepended as the value before t = 0, so a
-    first set-point away from the start counts as a step.
-
-    Parameters
-    ----------
-    result : Result
-        A recorded run.
-    metric : {"speed", "depth"}
-        Which set-point channel (u or z).
-    sample_time : float
-        Spacing of the recorded samples [s].
-
-    Returns
-    -------
-    float
-        The largest overshoot over the steps, as a fraction of the step (0: none).
-    """
-    from auvtrack import metrics
-
-    y_name, ref_name = _STEP_SIGNALS[metric]
-    t, y, ref = result.time, result[y_name], result[ref_name]
-    ref_ext = np.concatenate([[y[0]], ref])
-    if not np.any(np.abs(np.diff(ref_ext)) > 1e-9):
-        return 0.0
-    steps = metrics.step_metrics(np.concatenate([[t[0] - sample_time], t]), np.concatenate([[y[0]], y]), ref_ext)
-    return float(steps["overshoot_max"])
-
-
 def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.ndarray, np.ndarray]:
     """(RMSE, cost) arrays of shape (n_candidates, n_draws), all candidates x draws in one kernel batch."""
     runs = [replace(run, autopilot=ap) for ap in autopilots for run in case.runs]
     metric = case.scenario.metric
-    steps = metric in _STEP_SIGNALS  # the overshoot cap needs the trajectory (decimated: metrics stay exact)
+    steps = metric in STEP_CHANNEL  # the overshoot cap needs the trajectory (decimated: metrics stay exact)
     sim = case.scenario.simulation
     if steps:
         sim = sim.model_copy(update={"record_every": OVERSHOOT_RECORD_EVERY})
@@ -261,7 +228,8 @@ def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.nda
         tv = s[f"total_variation_{act}"] / (case.actuator_limit * s["simulated_time"])
         bad = res.diverged or not math.isfinite(s[key]) or s[f"saturated_{act}"] > SATURATION_CAP
         if steps and not bad:
-            bad = max_overshoot(res, metric, sim.sample_time * sim.record_every) > OVERSHOOT_CAP
+            measured = run_step_metrics(res, metric, sim.sample_time * sim.record_every)
+            bad = measured is not None and measured["overshoot_max"] > OVERSHOOT_CAP
         cost[i, j] = math.inf if bad else s[key] / case.reference_rmse[j] + EFFORT_WEIGHT * tv
     return rmse, cost
 

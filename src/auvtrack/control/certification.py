@@ -80,9 +80,6 @@ def certify_autopilot(autopilot: Autopilot, params: VehicleParams, *, speed: flo
     return certify(loops, params, speed=speed, heave=heave, **kw)
 
 
-_BLOCK_LOOPS = {"speed": ("speed",), "depth": ("depth", "pitch"), "heading": ("heading",)}
-
-
 def require_stable(
     autopilot: Autopilot,
     params: VehicleParams,
@@ -119,12 +116,12 @@ def require_stable(
     ConfigError
         If the sampled closed loop is unstable (spectral radius > 1), naming the loops and their gains.
     """
-    from auvtrack.control.gate import gate
+    from auvtrack.control.gate import BLOCK_LOOPS, gate
 
     report = gate(autopilot, params, actuators or ActuatorConfig(), sample_time=sample_time, speed=speed)
     if not report.stable:
         block = report.unstable_blocks[0] if report.unstable_blocks else ""
-        loops = [lp for lp in _BLOCK_LOOPS.get(block, ()) if getattr(autopilot, lp).type != "off"]
+        loops = [lp for lp in BLOCK_LOOPS.get(block, ()) if getattr(autopilot, lp).type != "off"]
         gains = {lp: (s.kp, s.ki, s.kd) for lp in loops if (s := getattr(autopilot, lp)).type in ("PID", "FAPID")}
         at = f" at FAPID vertex {report.worst_vertex}" if report.worst_vertex else ""
         raise ConfigError(

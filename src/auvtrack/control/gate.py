@@ -312,12 +312,15 @@ class OpenLoop:
         return -(x @ self.c.ravel())
 
 
-# the decoupled block of each plant, actuator and controller state (see ClosedLoop.unstable_blocks)
+# Linearised about straight, level flight the plant splits into decoupled blocks: surge; heave-pitch-depth;
+# sway-yaw-heading. The loops of each block, and the block of each plant, actuator and controller state (a
+# controller state is named "<loop>.<memory>"; see ClosedLoop.unstable_blocks and _fapid_vertices).
+BLOCK_LOOPS = {"speed": ("speed",), "depth": ("depth", "pitch"), "heading": ("heading",)}
 _BLOCK_OF_STATE = {
-    "u": "speed", "lag.tau_u": "speed", "speed": "speed",
-    "z": "depth", "theta": "depth", "w": "depth", "q": "depth", "lag.delta": "depth", "depth": "depth",
-    "pitch": "depth",
-    "psi": "heading", "v": "heading", "r": "heading", "lag.tau_r": "heading", "heading": "heading",
+    "u": "speed", "lag.tau_u": "speed",
+    "z": "depth", "theta": "depth", "w": "depth", "q": "depth", "lag.delta": "depth",
+    "psi": "heading", "v": "heading", "r": "heading", "lag.tau_r": "heading",
+    **{loop: block for block, loops in BLOCK_LOOPS.items() for loop in loops},
 }  # fmt: skip
 
 
@@ -929,16 +932,14 @@ class GateReport:
         return " ".join(parts)
 
 
-# Linearised about straight, level flight the plant splits into decoupled blocks (surge; heave-pitch-depth;
-# sway-yaw-heading): a loop's eigenvalues and margins depend only on the gains of the loops of its own block. So
+# A loop's eigenvalues and margins depend only on the gains of the loops of its own block (BLOCK_LOOPS). So
 # the vertices are the product over the FAPID loops of one block, and the union over blocks (the other blocks at
 # their first vertex): 8 + 8 + 8 configurations for three FAPID loops instead of 8^3 = 512, with the same result.
-_BLOCKS = (("speed",), ("depth", "pitch"), ("heading",))
 
 
 def _fapid_vertices(ctl: np.ndarray, types: dict[str, int]) -> list[dict[str, Gains]]:
     per_block = []
-    for block in _BLOCKS:
+    for block in BLOCK_LOOPS.values():
         per_loop = []
         for loop in block:
             if types[loop] != CT_FAPID:

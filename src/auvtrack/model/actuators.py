@@ -81,6 +81,21 @@ class ActuatorConfig(Config):
         a[A_LAG_U], a[A_LAG_D], a[A_LAG_R] = self.tau_u_lag, self.plane_lag, self.tau_r_lag
         return a
 
+    def limits(self, speed: float) -> dict[str, float]:
+        """The largest force and moments the actuators can apply at surge speed ``speed`` [m/s].
+
+        Parameters
+        ----------
+        speed : float
+            Surge speed [m/s] (the stern plane's authority depends on it with the speed-squared map).
+
+        Returns
+        -------
+        dict
+            ``{"tau_u": N, "tau_q": N m, "tau_r": N m}``.
+        """
+        return {"tau_u": self.tau_u_max, "tau_q": self.pitch_moment_limit(speed), "tau_r": self.tau_r_max}
+
     def pitch_moment_limit(self, speed: float) -> float:
         """Largest pitch moment the plane can give at surge speed ``speed`` [m/s], in N m."""
         a = self.pack()
