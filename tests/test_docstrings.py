@@ -443,7 +443,7 @@ class Box:
 # --- the package ------------------------------------------------------------------------------------------------
 def test_there_are_modules_to_check():
     rels = {p.relative_to(PACKAGE_DIR).as_posix() for p in package_modules()}
-    assert {"fuzzy/system.py", "fuzzy/bank.py", "metrics.py"} <= rels
+    assert {"fuzzy/system.py", "fuzzy/bank.py", "metrics/__init__.py"} <= rels
 
 
 def test_no_orphaned_lines_anywhere():

@@ -1,0 +1,23 @@
+"""What every module of the gate shares: the plant states kept, the actuator loops, the packed rows' indices.
+
+``PLANT_STATES`` / ``_KEEP`` are the kernel states of the discrete plant model; ``ACTUATOR_LOOPS`` maps each
+actuator loop to its input, lag field and unit; ``_ROW`` is a loop's row in :meth:`Autopilot.pack`; ``Gains``
+is a frozen ``(kp, ki, kd)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvtrack.control.spec import LOOPS
+from auvtrack.model.actuators import A_LAG_D, A_LAG_R, A_LAG_U
+
+__all__ = ["ACTUATOR_LOOPS", "PLANT_STATES"]
+
+#: Plant states kept in the discrete model (kernel indices 2..9 of the 10-state vector).
+PLANT_STATES = ("z", "theta", "psi", "u", "v", "w", "q", "r")
+_KEEP = np.arange(2, 10)
+#: Actuator loops: name -> (actuator index in tau, lag field of the packed actuators, actuator unit name).
+ACTUATOR_LOOPS = {"speed": (0, A_LAG_U, "tau_u"), "pitch": (1, A_LAG_D, "delta"), "heading": (2, A_LAG_R, "tau_r")}
+_ROW = {name: i for i, name in enumerate(LOOPS)}
+Gains = tuple[float, float, float]
