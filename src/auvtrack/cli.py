@@ -91,9 +91,9 @@ def _check_reproduce_outputs(out: Path, json_file: Path | None) -> None:
 
 
 def _save_figure(fig, path: Path) -> Path:
-    from auvtrack.io import atomic_write
+    from auvtrack.figures import save_figure
 
-    return atomic_write(path, lambda p: fig.savefig(p, format=path.suffix.lstrip("."), dpi=110))
+    return save_figure(fig, path)
 
 
 def _run_targets(scenario_name: str, controllers, runs_dir: Path, fmt: str) -> list[Path]:
@@ -214,15 +214,24 @@ def reproduce(
 
     console = _console()
     outcomes = []
+    fig_dir = out / "figures"
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), console=console, transient=False,
-    ) as progress:  # fmt: skip
+    ) as progress, _figure_writer(figures, len(scenarios) + 4) as writer:  # fmt: skip
         task = progress.add_task("compiling / simulating", total=len(scenarios))
+        if writer is not None:  # figures are written by worker processes while the experiments run
+            _submit_static_figures(writer, fig_dir)
         for sc in scenarios:
             progress.update(task, description=f"simulating {sc.name}")
             outcomes.append(run_experiment(sc, n_draws=draws))
+            if writer is not None:
+                _submit_experiment_figure(writer, outcomes[-1], fig_dir)
             progress.advance(task)
+        if writer is not None and any(o.draws is not None for o in outcomes):
+            from auvtrack.plots.experiments import plot_pareto
+
+            writer.submit(plot_pareto(outcomes), fig_dir / "pareto.png")
         progress.update(task, description="writing results")
         for o in outcomes:
             _write_runs(o, out / "runs", fmt)
@@ -232,9 +241,9 @@ def reproduce(
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
         if json_file is not None:
             atomic_write_text(json_file, json.dumps(summary, indent=2))
-        if figures:
+        if writer is not None:
             progress.update(task, description="drawing figures")
-            _draw_reproduce_figures(outcomes, out / "figures")
+            writer.wait()
         progress.update(task, description="done")
     console.print(_results_table(outcomes))
     if draws:
@@ -242,21 +251,34 @@ def reproduce(
     console.print(f"results in {out}/ (summary.json, runs/, figures/)")
 
 
-def _draw_reproduce_figures(outcomes, fig_dir: Path) -> None:
+def _figure_writer(figures: bool, expected: int):
+    """A :class:`auvtrack.figures.FigureWriter` for ``expected`` figures, or a null context without figures."""
+    from contextlib import nullcontext
+
+    if not figures:
+        return nullcontext()
+    from auvtrack.figures import FigureWriter
+
+    return FigureWriter(expected=expected)
+
+
+def _submit_static_figures(writer, fig_dir: Path) -> None:
+    """The figures that do not depend on a run: membership functions, control surfaces, surge time constant."""
     from auvtrack.fuzzy import table1
     from auvtrack.model import paper_auv
-    from auvtrack.plots.experiments import plot_experiment, plot_pareto
     from auvtrack.plots.fuzzy import plot_control_surfaces, plot_membership
     from auvtrack.plots.stability import plot_surge_time_constant
 
-    for o in outcomes:
-        _save_figure(plot_experiment(o), fig_dir / f"{o.scenario.name}.png")
-    if any(o.draws is not None for o in outcomes):
-        _save_figure(plot_pareto(outcomes), fig_dir / "pareto.png")
     systems = table1()
-    _save_figure(plot_membership(systems[0]), fig_dir / "membership_functions.png")
-    _save_figure(plot_control_surfaces(systems), fig_dir / "control_surfaces.png")
-    _save_figure(plot_surge_time_constant(paper_auv()), fig_dir / "surge_time_constant.png")
+    writer.submit(plot_membership(systems[0]), fig_dir / "membership_functions.png")
+    writer.submit(plot_control_surfaces(systems), fig_dir / "control_surfaces.png")
+    writer.submit(plot_surge_time_constant(paper_auv()), fig_dir / "surge_time_constant.png")
+
+
+def _submit_experiment_figure(writer, outcome, fig_dir: Path) -> None:
+    from auvtrack.plots.experiments import plot_experiment
+
+    writer.submit(plot_experiment(outcome), fig_dir / f"{outcome.scenario.name}.png")
 
 
 @_command()

@@ -29,7 +29,7 @@ from auvtrack.campaign.runner import (
     primary_metric,
 )
 from auvtrack.errors import ConfigError
-from auvtrack.io import atomic_write, atomic_write_text, output_path
+from auvtrack.io import atomic_write_text, output_path
 from auvtrack.stats import bootstrap_paired_difference
 
 PERCENTILES = (5, 25, 50, 75, 95)
@@ -321,18 +321,21 @@ def plot_run(results: Sequence[Any], title: str = ""):
     """
     from matplotlib.figure import Figure
 
+    from auvtrack.figures import columns_of, decimate_path, decimate_series
+
     fig = Figure(figsize=(11, 7), layout="constrained")
     (a1, a2), (a3, a4) = fig.subplots(2, 2)
+    n = columns_of(fig)  # long records are decimated to the pixel columns, extrema kept (auvtrack.figures)
     ref = results[0]
-    a1.plot(ref["x_ref"], ref["y_ref"], "k--", lw=1, label="reference")
-    a2.plot(ref.time, ref["z_ref"], "k--", lw=1, label="reference")
-    a3.plot(ref.time, ref["u_ref"], "k--", lw=1, label="reference")
+    a1.plot(*decimate_path([ref["x_ref"], ref["y_ref"]], n), "k--", lw=1, label="reference")
+    a2.plot(*decimate_series(ref.time, ref["z_ref"], n), "k--", lw=1, label="reference")
+    a3.plot(*decimate_series(ref.time, ref["u_ref"], n), "k--", lw=1, label="reference")
     for r in results:
         tag = f"{r.label}{' (diverged)' if r.diverged else ''}"
-        a1.plot(r["x"], r["y"], lw=1.2, label=tag)
-        a2.plot(r.time, r["z"], lw=1.2, label=tag)
-        a3.plot(r.time, r["u"], lw=1.2, label=tag)
-        a4.plot(r.time, np.degrees(r["e_heading"]), lw=1.2, label=tag)
+        a1.plot(*decimate_path([r["x"], r["y"]], n), lw=1.2, label=tag)
+        a2.plot(*decimate_series(r.time, r["z"], n), lw=1.2, label=tag)
+        a3.plot(*decimate_series(r.time, r["u"], n), lw=1.2, label=tag)
+        a4.plot(*decimate_series(r.time, np.degrees(r["e_heading"]), n), lw=1.2, label=tag)
     a1.set(xlabel="x [m]", ylabel="y [m]", title="path")
     a2.set(xlabel="t [s]", ylabel="z [m] (down)", title="depth")
     a2.invert_yaxis()
@@ -344,10 +347,6 @@ def plot_run(results: Sequence[Any], title: str = ""):
     if title:
         fig.suptitle(title)
     return fig
-
-
-def _save(fig, path: Path) -> Path:
-    return atomic_write(path, lambda p: fig.savefig(p, format="png", dpi=110))
 
 
 def report(directory: str | Path, *, console: Any = None, figures: bool = True) -> dict[str, Any]:
@@ -388,18 +387,23 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
     written: list[Path] = []
     worst: list[dict[str, Any]] = []
     if figures:
-        written.append(_save(plot_distributions(df, c.controllers, metrics), box_file))
-        m0 = metrics[0]
-        for name in c.controllers:
-            for _, row in worst_runs(df, name, m0, c.worst_cases).iterrows():
-                run = int(row["run"])
-                results = resimulate(plan, parameters_of(row, df.columns))
-                mine = results[c.controllers.index(name)]
-                again = float(mine.summary.get(m0, math.nan))
-                worst.append({"controller": name, "run": run, "metric": m0, "recorded": float(row[m0]),
-                              "resimulated": again, "diverged": bool(row["diverged"])})  # fmt: skip
-                fig = plot_run(results, title=f"{c.name}: worst run of {name} by {m0} (run {run})")
-                written.append(_save(fig, output_path(directory, f"worst_{name}_run{run}.png")))
+        from auvtrack.figures import FigureWriter
+
+        # figures are written by worker processes while the next worst run is re-simulated (auvtrack.figures)
+        with FigureWriter(expected=1 + len(c.controllers) * c.worst_cases) as writer:
+            writer.submit(plot_distributions(df, c.controllers, metrics), box_file)
+            m0 = metrics[0]
+            for name in c.controllers:
+                for _, row in worst_runs(df, name, m0, c.worst_cases).iterrows():
+                    run = int(row["run"])
+                    results = resimulate(plan, parameters_of(row, df.columns))
+                    mine = results[c.controllers.index(name)]
+                    again = float(mine.summary.get(m0, math.nan))
+                    worst.append({"controller": name, "run": run, "metric": m0, "recorded": float(row[m0]),
+                                  "resimulated": again, "diverged": bool(row["diverged"])})  # fmt: skip
+                    fig = plot_run(results, title=f"{c.name}: worst run of {name} by {m0} (run {run})")
+                    writer.submit(fig, output_path(directory, f"worst_{name}_run{run}.png"))
+            written = writer.wait()
     summary["worst"] = worst
     atomic_write_text(summary_file, json.dumps(summary, indent=1, default=str))
     for p in written:

@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from auvtrack.experiments import ExperimentOutcome
+from auvtrack.figures import columns_of, decimate_path, decimate_series
 
 _COLORS = {"PIDpaper": "tab:gray", "PID": "tab:blue", "FLC": "tab:green", "FAPID": "tab:red", "DFFL": "tab:purple"}
 _REF = dict(color="k", ls="--", lw=1.2, label="reference")
@@ -19,11 +20,21 @@ def _color(name: str) -> str:
     return _COLORS.get(name, "tab:gray")
 
 
+def _series(ax, t: np.ndarray, y: np.ndarray, **style) -> None:
+    """Plot a time series decimated to the figure's pixel columns (:mod:`auvtrack.figures`)."""
+    ax.plot(*decimate_series(t, y, columns_of(ax.figure)), **style)
+
+
+def _path(ax, *coords: np.ndarray, **style) -> None:
+    """Plot an x-y (or x-y-z) path decimated to the figure's pixel columns."""
+    ax.plot(*decimate_path(coords, columns_of(ax.figure)), **style)
+
+
 def _error_axis(ax, outcome: ExperimentOutcome, ylabel: str) -> None:
     for name, err in outcome.errors.items():
         r = outcome.results[name]
         rmse = outcome.table[name]["rmse"]
-        ax.plot(r.time, err, color=_color(name), lw=1.0, label=f"{name} (RMSE {rmse:.3g})")
+        _series(ax, r.time, err, color=_color(name), lw=1.0, label=f"{name} (RMSE {rmse:.3g})")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)
@@ -34,9 +45,9 @@ def _error_axis(ax, outcome: ExperimentOutcome, ylabel: str) -> None:
 def _time_axis(ax, outcome: ExperimentOutcome, column: str, ref: str | None, ylabel: str, scale=1.0) -> None:
     first = next(iter(outcome.results.values()))
     if ref is not None:
-        ax.plot(first.time, scale * first[ref], **_REF)
+        _series(ax, first.time, scale * first[ref], **_REF)
     for name, r in outcome.results.items():
-        ax.plot(r.time, scale * r[column], color=_color(name), lw=1.2, label=name)
+        _series(ax, r.time, scale * r[column], color=_color(name), lw=1.2, label=name)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
@@ -81,7 +92,7 @@ def plot_horizontal(outcome: ExperimentOutcome) -> Figure:
     xp = _path_abscissae(outcome)
     ax[0].plot(xp, path.y_of_x(xp), **_REF)
     for name, r in outcome.results.items():
-        ax[0].plot(r["x"], r["y"], color=_color(name), lw=1.2, label=name)
+        _path(ax[0], r["x"], r["y"], color=_color(name), lw=1.2, label=name)
     ax[0].set_xlabel("x (north) [m]")
     ax[0].set_ylabel("y (east) [m]")
     ax[0].legend(fontsize=8)
@@ -105,12 +116,12 @@ def plot_3d(outcome: ExperimentOutcome) -> Figure:
     zp = np.interp(xp, first["x"], first["z_ref"]) if np.isfinite(first["x"]).all() else np.zeros_like(xp)
     ax3.plot(xp, path.y_of_x(xp), zp, **_REF)
     axy.plot(xp, path.y_of_x(xp), **_REF)
-    axz.plot(first.time, first["z_ref"], **_REF)
+    _series(axz, first.time, first["z_ref"], **_REF)
     for name, r in outcome.results.items():
         c = _color(name)
-        ax3.plot(r["x"], r["y"], r["z"], color=c, lw=1.0, label=name)
-        axy.plot(r["x"], r["y"], color=c, lw=1.0, label=name)
-        axz.plot(r.time, r["z"], color=c, lw=1.0, label=name)
+        _path(ax3, r["x"], r["y"], r["z"], color=c, lw=1.0, label=name)
+        _path(axy, r["x"], r["y"], color=c, lw=1.0, label=name)
+        _series(axz, r.time, r["z"], color=c, lw=1.0, label=name)
     ax3.invert_zaxis()
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
