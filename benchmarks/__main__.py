@@ -3,7 +3,8 @@
 1. the comprehensive FAPID closed loop (batches of 1, 1,000, 100,000) beside the C reference of the same step;
 2. fuzzy inference (exact, table) beside scikit-fuzzy and simpful;
 3. the pure-Python closed loop (the way Fossen's simulator runs) beside the kernel;
-4. ``auvtrack reproduce`` cold / warm and ``auvtrack --help`` wall times (fresh processes);
+4. ``auvtrack reproduce`` cold / warm (with and without figures) and ``auvtrack --help`` wall times (fresh
+   processes), with the ratios figures / no figures and cold / warm;
 5. peak RSS of the 100,000-scenario metrics-only batch (fresh process).
 
 Prints a table and, with ``--json FILE``, writes every figure (written to a temporary name, then renamed).
@@ -28,6 +29,8 @@ TARGETS = [  # (label, key, comparison, threshold)
     (">= 10,000x scikit-fuzzy per call", "ratio_skfuzzy_over_exact", ">=", 10_000.0),
     ("reproduce cold < 30 s", "reproduce_cold_s", "<", 30.0),
     ("reproduce warm < 10 s", "reproduce_warm_s", "<", 10.0),
+    ("reproduce warm, figures <= 1.5x none", "reproduce_figures_ratio", "<=", 1.5),
+    ("reproduce cold <= 2x warm", "reproduce_cold_ratio", "<=", 2.0),
     ("auvtrack --help < 1 s", "help_s", "<", 1.0),
     ("100k batch peak RSS < 1 GB", "peak_rss_mb", "<", 1024.0),
 ]
@@ -93,11 +96,13 @@ def report(res: dict) -> str:
     for n, r in res["ratio_vs_pure_python"].items():
         lines.append(f"{'kernel batch ' + n + ' / pure Python':<34}{r:>14.0f} x")
     lines += ["", "== command line, memory =="]
-    for k in ("reproduce_cold_s", "reproduce_warm_s", "help_s"):
+    for k in ("reproduce_cold_s", "reproduce_warm_s", "reproduce_warm_no_figures_s", "help_s"):
         lines.append(f"{k:<34}{res[k]:>14.2f} s")
+    for k in ("reproduce_figures_ratio", "reproduce_cold_ratio"):
+        lines.append(f"{k:<34}{res[k]:>14.2f} x")
     lines.append(f"{'peak_rss_mb (100k batch)':<34}{res['peak_rss_mb']:>14.0f} MB  "
                  f"(baseline process {res['baseline_rss_mb']:.0f} MB)")  # fmt: skip
-    lines += ["", "== targets (issue 5) =="]
+    lines += ["", "== targets (issues 5 and 14) =="]
     for label, key, op, thr in TARGETS:
         v = _flat(res, key)
         lines.append(f"{'met ' if ok[op](v, thr) else 'MISS'}  {label:<40} {v:.4g} {op} {thr:g}")
