@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from auvtrack.model.paper5dof import STATE
 from benchmarks.timing import best_time
 
 SINGLE_DURATION = 1000.0  # s: 20,000 samples
@@ -30,7 +31,7 @@ def replicate(arrays: dict, n: int, seed: int = 0) -> dict:
         else:
             out[k] = np.ascontiguousarray(np.repeat(v, n, axis=0))
     rng = np.random.default_rng(seed)
-    out["x0"][1:, 1] += rng.uniform(-1.0, 1.0, n - 1)
+    out["x0"][1:, STATE.y] += rng.uniform(-1.0, 1.0, n - 1)
     return out
 
 

@@ -19,6 +19,7 @@ if _ROOT not in sys.path:
     sys.path.insert(0, _ROOT)
 
 from auvtrack.disturbance.waves import N_DIST  # noqa: E402
+from auvtrack.model.registry import MODEL_PAPER5  # noqa: E402
 from auvtrack.sim.kernel import rk4_step  # noqa: E402
 
 
@@ -35,7 +36,7 @@ def rk4_integrate(s0, tau, p, h, n_steps, record=False):
         traj[0] = s
     t = 0.0
     for i in range(n_steps):
-        rk4_step(t, s, h, float(tau[0]), float(tau[1]), float(tau[2]), p, d, 0.0, k1, k2, k3, k4, tmp)
+        rk4_step(MODEL_PAPER5, t, s, h, float(tau[0]), float(tau[1]), float(tau[2]), p, d, 0.0, k1, k2, k3, k4, tmp)
         t += h
         if record:
             traj[i + 1] = s

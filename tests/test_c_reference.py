@@ -11,6 +11,10 @@ import numpy as np
 import pytest
 from benchmarks.bench_c_reference import comprehensive_fapid, find_compiler, run_c
 
+from auvtrack.control.laws import CP, CT_DFFL
+from auvtrack.model.paper5dof import STATE
+from auvtrack.sim.kernel import LOOP
+
 pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 
 
@@ -24,7 +28,7 @@ def test_c_reference_reproduces_kernel_trajectory():
     assert rec_c.shape == rec_k.shape == (1, sc.simulation.n_steps, 10)
     assert np.all(np.isfinite(rec_c))
     # the run goes somewhere: 300 s at ~1.5 m/s and a 20 m dive
-    assert rec_k[0, -1, 0] > 300.0 and rec_k[0, -1, 2] > 15.0
+    assert rec_k[0, -1, STATE.x] > 300.0 and rec_k[0, -1, STATE.z] > 15.0
     np.testing.assert_allclose(rec_c, rec_k, rtol=0, atol=1e-9)
     np.testing.assert_allclose(final_c, final_k, rtol=0, atol=1e-9)
     np.testing.assert_allclose(acc_c, acc_k, rtol=1e-9, atol=1e-9)
@@ -36,8 +40,8 @@ def test_c_reference_batch_of_perturbed_runs():
 
     sc, spec = comprehensive_fapid(40.0)
     arrays = pack_runs([spec] * 3)
-    arrays["x0"][1, 1] = 2.0
-    arrays["ctl"][2, 0, 1] *= 0.5  # speed Kp
+    arrays["x0"][1, STATE.y] = 2.0
+    arrays["ctl"][2, LOOP.speed, CP.kp] *= 0.5
     _, rec_k, _, acc_k, _ = run_packed(arrays, sc.simulation, record=True)
     rec_c, acc_c, _ = run_c(arrays, sc.simulation, record=True)
     assert np.max(np.abs(rec_k[1] - rec_k[0])) > 1.0  # the rows really differ
@@ -52,6 +56,6 @@ def test_c_reference_rejects_what_it_does_not_implement():
     sc, _ = comprehensive_fapid(1.0)
     dffl = scenario_runs(sc, ["FAPID"])[0]
     arrays = pack_runs([dffl])
-    arrays["ctl"][0, 0, 0] = 4.0  # CT_DFFL
+    arrays["ctl"][0, LOOP.speed, CP.type] = CT_DFFL
     with pytest.raises(ValueError, match="DFFL"):
         run_c(arrays, sc.simulation)

@@ -27,6 +27,7 @@ from auvtrack.campaign import (
 from auvtrack.campaign.runner import chunk_path, finished_chunks
 from auvtrack.cli_campaign import campaign_command
 from auvtrack.errors import ConfigError
+from auvtrack.model.paper5dof import STATE
 
 U = {"dist": "uniform", "lo": 0.8, "hi": 1.2}
 
@@ -113,7 +114,7 @@ def test_sampled_parameters_reach_the_plant():
     for f in ("X_u", "Y_vv", "N_rr"):  # the damping group scales every member by one factor
         assert getattr(specs[0].plant, f) == pytest.approx(getattr(nominal, f) * p["vehicle.damping"], rel=1e-15)
     assert specs[0].model == plan.base_specs[0].model  # the controllers' model stays nominal
-    assert specs[2].x0[1] == pytest.approx(p["initial.y"])
+    assert specs[2].x0[STATE.y] == pytest.approx(p["initial.y"])
     assert all(s.plant is specs[0].plant for s in specs)
 
 

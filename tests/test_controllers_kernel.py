@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from auvtrack.control.bank import default_bank
-from auvtrack.control.laws import N_CS, S_KD, S_KI, S_KP, loop_command, loop_update
+from auvtrack.control.laws import CS, N_CS, loop_command, loop_update
 from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
 from auvtrack.fuzzy import standard_flc, table1
 from auvtrack.model import ActuatorConfig
@@ -38,7 +38,7 @@ def _drive(spec, loop, e):
     for k in range(len(e)):
         u[k] = loop_command(cp, cs, bank, e[k], 0.0, TS)
         loop_update(cp, cs, u[k], TS)
-        gains[k] = cs[S_KP], cs[S_KI], cs[S_KD]
+        gains[k] = cs[CS.kp], cs[CS.ki], cs[CS.kd]
     return u, gains
 
 

@@ -11,12 +11,12 @@ import pytest
 
 from auvtrack.control.bank import default_bank
 from auvtrack.control.gate import discrete_closed_loop, flc_linearisation, flc_slope_box, gate, loop_margins
-from auvtrack.control.laws import C_KE, C_KEC, C_KU, N_CS, loop_command
+from auvtrack.control.laws import CP, N_CS, loop_command
 from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
 from auvtrack.fuzzy.compiled import fuzzy_eval
 from auvtrack.model import ActuatorConfig, paper_auv
 from auvtrack.scenarios.schema import Simulation
-from auvtrack.sim.kernel import N_REF, R_U
+from auvtrack.sim.kernel import N_REF, REF
 from auvtrack.sim.runner import RunSpec, run_batch_specs
 
 U0 = 1.5
@@ -37,7 +37,7 @@ def plant():
 def _kernel(autopilot, plant, actuators, ts, x0, duration, substeps=2):
     sim = Simulation(duration=duration, sample_time=ts, substeps=substeps)
     ref = np.zeros((sim.n_steps, N_REF))
-    ref[:, R_U] = U0  # depth, heading and pitch references 0
+    ref[:, REF.u] = U0  # depth, heading and pitch references 0
     extra = {"start": "trim"} if TRIM_START else {}
     spec = RunSpec(
         label="gate", plant=plant, model=plant, actuators=actuators, autopilot=autopilot, x0=x0, reference=ref, **extra
@@ -148,7 +148,7 @@ def test_radian_reading_depth_cascade_is_unstable_and_grows_in_the_kernel(plant)
     assert s.real > 0.05 and abs(s.imag) > 1.0  # a growing oscillation, not a drift
     # the kernel, started 0.1 mm off the set-point, oscillates with growing then sustained (saturated) amplitude
     res = _kernel(ap, plant, act, ts, _x0(z=1e-4), 150.0)
-    z = res.states[:, 2]
+    z = res["z"]
     t = res.time
     late = np.abs(z[t > 120.0]).max()
     assert late > 50 * 1e-4
@@ -162,7 +162,7 @@ def test_per_degree_reading_at_10_ms_is_stable_and_decays_in_the_kernel(plant):
     report = gate(ap, plant, act, sample_time=ts, speed=U0)
     assert report.stable and report.spectral_radius < 1.0
     res = _kernel(ap, plant, act, ts, _x0(z=1e-3), 60.0)
-    z = res.states[:, 2]
+    z = res["z"]
     assert np.abs(z[res.time > 50.0]).max() < 0.05 * 1e-3
     # the same autopilot at the radian reading's 50 ms sample time is rejected: the fast inner loop needs Ts small
     assert not gate(ap, plant, act, sample_time=0.05, speed=U0).stable
@@ -174,7 +174,7 @@ def test_dominant_eigenvalue_matches_the_rate_measured_in_the_kernel(plant):
     ap = Autopilot(speed=PAPER_SPEED, depth=PAPER_OUTER, pitch=RADIAN_INNER)
     report = gate(ap, plant, ActuatorConfig(), sample_time=ts, speed=U0)
     res = _kernel(ap, plant, ActuatorConfig(), ts, _x0(z=1e-5), 60.0)
-    y = res.states[res.time >= 15.0, 2][::5]
+    y = res["z"][res.time >= 15.0][::5]
     measured = _prony_dominant(y, 5 * ts)
     gate_s = report.dominant_continuous
     assert measured.real == pytest.approx(gate_s.real, rel=0.03)
@@ -188,7 +188,7 @@ def test_paper_heading_pid_mode_matches_the_kernel(plant):
     report = gate(ap, plant, ActuatorConfig(), sample_time=ts, speed=U0)
     assert report.stable
     res = _kernel(ap, plant, ActuatorConfig(), ts, _x0(psi=1e-5), 60.0)
-    y = res.states[res.time >= 15.0, 4][::5]
+    y = res["psi"][res.time >= 15.0][::5]
     measured = _prony_dominant(y, 5 * ts)
     gate_s = report.dominant_continuous
     assert measured.real == pytest.approx(gate_s.real, rel=0.03)
@@ -275,7 +275,7 @@ def test_flc_local_law_equals_the_kernel_command_for_small_inputs(ke, kec, ku, m
         loop_command(row, cs, bank, e0, -e0, ts)  # first sample: initialises the memories (ec = 0)
         u = loop_command(row, cs, bank, e1, -e1, ts)
         ec = (e1 - e0) / (tf + ts)
-        law = row[C_KU] * (fe * row[C_KE] * e1 + fec * row[C_KEC] * ec)
+        law = row[CP.ku] * (fe * row[CP.ke] * e1 + fec * row[CP.kec] * ec)
         expected = law if mode == "absolute" else ts * law  # the incremental FLC started from 0
         assert u == pytest.approx(expected, rel=1e-3)
     # and the gate uses exactly these equivalent gains

@@ -87,12 +87,12 @@ def test_every_guidance_mode_has_a_kernel_code_and_packs_its_row():
     from typing import get_args
 
     from auvtrack.guidance import Guidance, Path
-    from auvtrack.guidance.config import G_MIN_DIST, G_MODE, G_PATH_KIND, G_PATH_WL, GUIDE_CODES, N_GUID
+    from auvtrack.guidance.config import GUIDE, GUIDE_CODES, N_GUID
     from auvtrack.guidance.paths import PATH_NONE, PATH_SINUSOID
 
     modes = get_args(Guidance.model_fields["mode"].annotation)
     assert set(modes) == set(GUIDE_CODES) and len(set(GUIDE_CODES.values())) == len(modes)
     row = Guidance(mode="pursuit", min_distance=2.0).pack(Path(kind="sinusoid", amplitude=3.0, wavelength=40.0))
-    assert row.shape == (N_GUID,) and row[G_MODE] == GUIDE_CODES["pursuit"] and row[G_MIN_DIST] == 2.0
-    assert row[G_PATH_KIND] == PATH_SINUSOID and row[G_PATH_WL] == 40.0
-    assert Guidance().pack()[G_PATH_KIND] == PATH_NONE
+    assert row.shape == (N_GUID,) and row[GUIDE.mode] == GUIDE_CODES["pursuit"] and row[GUIDE.min_dist] == 2.0
+    assert row[GUIDE.path_kind] == PATH_SINUSOID and row[GUIDE.path_wl] == 40.0
+    assert Guidance().pack()[GUIDE.path_kind] == PATH_NONE

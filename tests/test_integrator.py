@@ -13,6 +13,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from auvtrack.model import derivatives, make_vehicle, paper_auv
+from auvtrack.model.paper5dof import STATE
 from conftest import rk4_integrate
 
 STEPS = (10, 20, 40, 80, 160)
@@ -73,11 +74,11 @@ def test_rk4_order_closed_form_surge():
         s = rk4_integrate(s0, (tau_u, 0.0, 0.0), p.pack(), h, n)
         assert np.all(s[[1, 2, 3, 4, 6, 7, 8, 9]] == 0.0)
         hs.append(h)
-        errs.append(max(abs(s[5] - u_exact), abs(s[0] - x_exact)))
+        errs.append(max(abs(s[STATE.u] - u_exact), abs(s[STATE.x] - x_exact)))
     assert _slope(hs, errs) == pytest.approx(4.0, abs=0.3)
     # the RK4 amplification of a linear ODE is the degree-4 Taylor polynomial of e^{-lam h}: check it exactly
     h = T / 20
     z = -lam * h
     R = 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
     s = rk4_integrate(s0, (tau_u, 0.0, 0.0), p.pack(), h, 20)
-    assert s[5] == pytest.approx(U + (u0 - U) * R**20, rel=1e-13)
+    assert s[STATE.u] == pytest.approx(U + (u0 - U) * R**20, rel=1e-13)

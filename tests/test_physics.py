@@ -22,7 +22,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from auvtrack.model import paper_auv
-from auvtrack.model.params import P_GMLB
+from auvtrack.model.paper5dof import STATE
+from auvtrack.model.params import VP
 from conftest import rk4_integrate
 
 M_DIAG = np.array([215.0, 265.0, 265.0, 160.0, 80.0])
@@ -67,7 +68,7 @@ def test_mechanical_energy_never_increases(t):
 @given(moving_state)
 def test_kinetic_energy_never_increases_without_restoring(t):
     p = paper_auv().pack()
-    p[P_GMLB] = 0.0
+    p[VP.gmlb] = 0.0
     traj = rk4_integrate(_state(t), (0.0, 0.0, 0.0), p, H, 600, record=True)
     T = kinetic(traj)
     assert np.all(np.diff(T) <= ROUND * T[0])
@@ -89,7 +90,7 @@ def test_constant_thrust_settles_at_closed_form_speed(tau_u):
     u_star = math.copysign((-70 + math.sqrt(70**2 + 4 * 100 * abs(tau_u))) / 200, tau_u)
     # slowest time constant m11 / (70 + 200 |u*|) < 1 s: 60 s is > 60 time constants
     s = rk4_integrate(np.zeros(10), (tau_u, 0.0, 0.0), paper_auv().pack(), H, 2400)
-    assert s[5] == pytest.approx(u_star, abs=1e-10)
+    assert s[STATE.u] == pytest.approx(u_star, abs=1e-10)
     assert np.all(s[[2, 3, 4, 6, 7, 8, 9]] == 0.0)  # pure surge stays pure
 
 
@@ -100,8 +101,8 @@ def test_constant_pitch_moment_settles_at_closed_form_angle(tau_q):
     # 250 s is 39 time constants
     theta_star = math.asin(tau_q / K)
     s = rk4_integrate(np.zeros(10), (0.0, tau_q, 0.0), paper_auv().pack(), 0.05, 5000)
-    assert s[3] == pytest.approx(theta_star, abs=1e-9)
-    assert s[8] == pytest.approx(0.0, abs=1e-9)
+    assert s[STATE.theta] == pytest.approx(theta_star, abs=1e-9)
+    assert s[STATE.q] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_constant_yaw_moment_settles_at_closed_form_rate():
@@ -109,4 +110,4 @@ def test_constant_yaw_moment_settles_at_closed_form_rate():
     tau_r = 40.0
     r_star = (-50 + math.sqrt(50**2 + 4 * 50 * tau_r)) / 100
     s = rk4_integrate(np.zeros(10), (0.0, 0.0, tau_r), paper_auv().pack(), H, 2400)
-    assert s[9] == pytest.approx(r_star, abs=1e-10)
+    assert s[STATE.r] == pytest.approx(r_star, abs=1e-10)

@@ -10,38 +10,17 @@
  * The operations are in the kernel's order so that the trajectories agree to rounding (tests/test_c_reference.py);
  * compile with -ffp-contract=off (numba does not fuse multiply-adds without fastmath either).
  * Not supported (cl_run_batch returns a negative code): DFFL loops and the exact fuzzy path.
- * The packed layouts (indices below) are those of auvtrack.control.laws, model.params, model.actuators,
- * disturbance.waves and sim.kernel; cl_layout() reports the sizes so that the caller can check them.
+ * The packed layouts come from the package (layout.h, generated); cl_layout() reports the sizes so that the
+ * caller can check them.
  */
 #include <math.h>
 #include <stdint.h>
 
-/* vehicle parameters (model/params.py) */
-enum { P_M11, P_M22, P_M33, P_M55, P_M66, P_XU, P_XUU, P_YV, P_YVV, P_ZW, P_ZWW, P_MQ, P_MQQ, P_NR, P_NRR,
-       P_GMLB, N_PARAMS };
-/* actuators (model/actuators.py) */
-enum { A_TAUU_MAX, A_TAUR_MAX, A_DELTA_MAX, A_PLANE_MAP, A_PLANE_K, A_RATE_U, A_RATE_D, A_RATE_R, A_LAG_U,
-       A_LAG_D, A_LAG_R, A_INIT_U, A_INIT_D, A_INIT_R, N_ACT };
-#define PLANE_CONSTANT 0
-/* waves (disturbance/waves.py) */
-enum { D_WAVE_ON, D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_X_MIN, D_X_MAX, D_PHASE_REF, N_DIST };
-/* loop parameter row (control/laws.py) */
-enum { C_TYPE, C_KP, C_KI, C_KD, C_TF, C_LO, C_HI, C_SIGN, C_DMEAS, C_AW, C_KT, C_ANGLE, C_KE, C_KEC, C_DKP,
-       C_DKI, C_DKD, C_KP_LO, C_KP_HI, C_KI_LO, C_KI_HI, C_KD_LO, C_KD_HI, C_FZ0, C_FZ1, C_FZ2, C_TABLE, C_KU,
-       C_FLC_INC, C_DF1, C_DF2, C_U0, N_CP };
-enum { CT_OFF, CT_PID, CT_FAPID, CT_FLC, CT_DFFL };
-enum { AW_NONE, AW_CONDITIONAL, AW_BACK_CALCULATION };
-/* loop state row */
-enum { S_I, S_EPREV, S_EC, S_YPREV, S_DY, S_INIT, S_UPREV, S_KP, S_KI, S_KD, S_RPREV, S_RD, S_RDPREV, S_RDD,
-       S_V, S_E, N_CS };
-/* kernel (sim/kernel.py) */
-enum { L_SPEED, L_DEPTH, L_PITCH, L_HEADING, N_LOOPS };
-enum { R_U, R_Z, R_X, R_Y, R_PSI, R_THETA, N_REF };
-enum { G_MODE, G_MIN_DIST, G_PATH_KIND, G_PATH_X0, G_PATH_Y0, G_PATH_AMP, G_PATH_WL, N_GUID };
-enum { PATH_NONE, PATH_LINE, PATH_SINUSOID, PATH_PULSE };
-#define GUIDE_PURSUIT 1
-enum { A_SSE = 0, A_IAE = 4, A_EFFORT = 8, A_SAT = 11, A_STEPS = 14, A_DIVERGED, A_DIV_STEP, A_POS_SSE,
-       A_POS_MAX, A_LAT_SSE, A_XT_SSE, A_3D_SSE, A_TV, N_ACC = A_TV + 3 };
+/* The packed layouts and codes, generated from the package's declarations (auvtrack.layout) at compile time by
+ * benchmarks/bench_c_reference.py: vehicle parameters P_*, actuators A_*, waves D_*, loop parameters C_* and
+ * state S_*, loops L_*, references R_*, guidance G_*, accumulators A_*, and the CT_*, AW_*, PATH_*, GUIDE_*,
+ * PLANE_* codes. */
+#include "layout.h"
 #define MAX_SPEED 50.0
 #define MAX_RATE 20.0
 #define PI 3.141592653589793
@@ -312,7 +291,7 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
         if ((int)g[G_PATH_KIND] != PATH_NONE) {
             double xt = s[1] - path_offset(g, s[0]);
             acc[A_XT_SSE] += xt * xt;
-            acc[A_3D_SSE] += xt * xt + e_depth * e_depth;
+            acc[A_SSE_3D] += xt * xt + e_depth * e_depth;
         }
         acc[A_STEPS] += 1.0;
         if (n_rec > 0 && k % rec_every == 0 && k / rec_every < n_rec)

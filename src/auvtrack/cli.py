@@ -395,11 +395,9 @@ def certify(
     tf : float
         With ``continuous``: derivative filter time constant of the model [s].
     """
-    import numpy as np
-
     from auvtrack.control.gate import gate
     from auvtrack.scenarios.loader import load_scenario
-    from auvtrack.sim.build import sample_references
+    from auvtrack.sim.build import cruise_speed, sample_references
     from auvtrack.sim.limits import check_memory
 
     sc = load_scenario(scenario)
@@ -408,7 +406,7 @@ def certify(
     for name in names:
         if name not in sc.controllers:
             _fail(f"--controller: unknown controller {name!r}; known: {', '.join(sorted(sc.controllers))}")
-    cruise = speed if speed is not None else float(np.max(np.abs(sample_references(sc.reference, sc.simulation)[:, 0])))
+    cruise = speed if speed is not None else cruise_speed(sample_references(sc.reference, sc.simulation))
     cruise = cruise or 1.0
     reports, extra = {}, {}
     for name in names:

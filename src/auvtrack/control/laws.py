@@ -29,22 +29,78 @@ import numpy as np
 from numba import njit
 
 from auvtrack.fuzzy.compiled import exact_work_size, fuzzy_eval_into
+from auvtrack.layout import layout, size
 
 # controller types
 CT_OFF, CT_PID, CT_FAPID, CT_FLC, CT_DFFL = 0, 1, 2, 3, 4
 CONTROLLER_TYPES = {"off": CT_OFF, "PID": CT_PID, "FAPID": CT_FAPID, "FLC": CT_FLC, "DFFL": CT_DFFL}
 AW_NONE, AW_CONDITIONAL, AW_BACK_CALCULATION = 0, 1, 2
 
-# parameter row
-(C_TYPE, C_KP, C_KI, C_KD, C_TF, C_LO, C_HI, C_SIGN, C_DMEAS, C_AW, C_KT, C_ANGLE,
- C_KE, C_KEC, C_DKP, C_DKI, C_DKD, C_KP_LO, C_KP_HI, C_KI_LO, C_KI_HI, C_KD_LO, C_KD_HI,
- C_FZ0, C_FZ1, C_FZ2, C_TABLE, C_KU, C_FLC_INC, C_DF1, C_DF2, C_U0) = range(32)  # fmt: skip
-N_CP = 32
+# parameter row of a loop (``cp``), declared once: the index of each field is ``CP.<name>``
+CP = layout(
+    "ControllerParams",
+    [
+        ("type", "-", "controller type code (CT_OFF, CT_PID, CT_FAPID, CT_FLC, CT_DFFL)"),
+        ("kp", "out/err", "proportional gain (FAPID: K0)"),
+        ("ki", "out/(err s)", "integral gain (FAPID: K0)"),
+        ("kd", "out s/err", "derivative gain (FAPID: K0)"),
+        ("tf", "s", "time constant of the error-rate filter"),
+        ("lo", "out", "lower command limit (after the sign)"),
+        ("hi", "out", "upper command limit (after the sign)"),
+        ("sign", "-", "+1 or -1: the command is sign * v"),
+        ("dmeas", "-", "1: derivative on the measurement, 0: on the error"),
+        ("aw", "-", "anti-windup code (AW_NONE, AW_CONDITIONAL, AW_BACK_CALCULATION)"),
+        ("kt", "1/s", "back-calculation gain (<= 0: Ki/Kp)"),
+        ("angle", "-", "1: the error is an angle (wrapped before differencing)"),
+        ("ke", "1/err", "fuzzy input scaling of e"),
+        ("kec", "s/err", "fuzzy input scaling of ec"),
+        ("dkp", "out/err", "FAPID scale of the fuzzy Kp correction"),
+        ("dki", "out/(err s)", "FAPID scale of the fuzzy Ki correction"),
+        ("dkd", "out s/err", "FAPID scale of the fuzzy Kd correction"),
+        ("kp_lo", "out/err", "certified box: lowest Kp"),
+        ("kp_hi", "out/err", "certified box: highest Kp"),
+        ("ki_lo", "out/(err s)", "certified box: lowest Ki"),
+        ("ki_hi", "out/(err s)", "certified box: highest Ki"),
+        ("kd_lo", "out s/err", "certified box: lowest Kd"),
+        ("kd_hi", "out s/err", "certified box: highest Kd"),
+        ("fz0", "-", "bank index of the fuzzy system of dKp (FLC: the controller)"),
+        ("fz1", "-", "bank index of the fuzzy system of dKi"),
+        ("fz2", "-", "bank index of the fuzzy system of dKd"),
+        ("table", "-", "1: lookup-table inference, 0: exact centroid"),
+        ("ku", "out", "FLC output scaling (incremental: out/s)"),
+        ("flc_inc", "-", "1: incremental FLC v_k = u_{k-1} + Ts Ku f, 0: absolute"),
+        ("df1", "1/s", "DFFL error-dynamics gain k (surge) or k1 (pitch, yaw)"),
+        ("df2", "1/s^2", "DFFL error-dynamics gain k2 (pitch, yaw)"),
+        ("u0", "out", "trim command the loop starts from (bumpless start)"),
+    ],
+    "Parameters of one control loop (a row of the kernel's ``ctl``).",
+)
+N_CP = size(CP)
 
-# state row
-(S_I, S_EPREV, S_EC, S_YPREV, S_DY, S_INIT, S_UPREV, S_KP, S_KI, S_KD,
- S_RPREV, S_RD, S_RDPREV, S_RDD, S_V, S_E) = range(16)  # fmt: skip
-N_CS = 16
+# state row of a loop (``cs``), declared once: ``CS.<name>``
+CS = layout(
+    "ControllerState",
+    [
+        ("i", "out", "integrator I (the integral of Ki e)"),
+        ("eprev", "err", "error at the previous sample"),
+        ("ec", "err/s", "filtered error rate"),
+        ("yprev", "err", "measurement at the previous sample"),
+        ("dy", "err/s", "filtered measurement rate"),
+        ("init", "-", "1 once the loop has run its first sample"),
+        ("uprev", "out", "command applied at the previous sample (controller's sign)"),
+        ("kp", "out/err", "Kp used at this sample"),
+        ("ki", "out/(err s)", "Ki used at this sample"),
+        ("kd", "out s/err", "Kd used at this sample"),
+        ("rprev", "ref", "DFFL: reference at the previous sample"),
+        ("rd", "ref/s", "DFFL: filtered reference rate"),
+        ("rdprev", "ref/s", "DFFL: reference rate at the previous sample"),
+        ("rdd", "ref/s^2", "DFFL: filtered reference acceleration"),
+        ("v", "out", "unclamped PID output v of this sample (for anti-windup)"),
+        ("e", "err", "error of this sample (for the integrator update)"),
+    ],
+    "State of one control loop (a row of the kernel's controller state).",
+)
+N_CS = size(CS)
 
 
 @njit(cache=True, inline="always")
@@ -71,7 +127,7 @@ def front_end(cp, cs, e, y, ts):
     """Update the filtered error rate ``ec`` and measurement rate; returns ``ec``.
 
     At the first sample the loop is initialised bumplessly: the integrator (PID, FAPID) or the previous output
-    (incremental FLC) holds the trim command ``C_U0`` (output units, after the sign), so a run that starts in
+    (incremental FLC) holds the trim command ``CP.u0`` (output units, after the sign), so a run that starts in
     trim stays there while the error is zero.
 
     Parameters
@@ -92,25 +148,25 @@ def front_end(cp, cs, e, y, ts):
     float
         The filtered error rate ``ec``, in the error's units per second.
     """
-    if cs[S_INIT] == 0.0:
-        cs[S_EPREV] = e
-        cs[S_YPREV] = y
-        cs[S_EC] = 0.0
-        cs[S_DY] = 0.0
-        cs[S_I] = cp[C_SIGN] * cp[C_U0]
-        cs[S_UPREV] = cp[C_SIGN] * cp[C_U0]
-        cs[S_INIT] = 1.0
-    de = e - cs[S_EPREV]
-    dy = y - cs[S_YPREV]
-    if cp[C_ANGLE] != 0.0:
+    if cs[CS.init] == 0.0:
+        cs[CS.eprev] = e
+        cs[CS.yprev] = y
+        cs[CS.ec] = 0.0
+        cs[CS.dy] = 0.0
+        cs[CS.i] = cp[CP.sign] * cp[CP.u0]
+        cs[CS.uprev] = cp[CP.sign] * cp[CP.u0]
+        cs[CS.init] = 1.0
+    de = e - cs[CS.eprev]
+    dy = y - cs[CS.yprev]
+    if cp[CP.angle] != 0.0:
         de = wrap_angle(de)
         dy = wrap_angle(dy)
-    cs[S_EC] = _filtered_rate(cs[S_EC], de, cp[C_TF], ts)
-    cs[S_DY] = _filtered_rate(cs[S_DY], dy, cp[C_TF], ts)
-    cs[S_EPREV] = e
-    cs[S_YPREV] = y
-    cs[S_E] = e
-    return cs[S_EC]
+    cs[CS.ec] = _filtered_rate(cs[CS.ec], de, cp[CP.tf], ts)
+    cs[CS.dy] = _filtered_rate(cs[CS.dy], dy, cp[CP.tf], ts)
+    cs[CS.eprev] = e
+    cs[CS.yprev] = y
+    cs[CS.e] = e
+    return cs[CS.ec]
 
 
 @njit(cache=True)
@@ -133,7 +189,7 @@ def scheduled_gains(cp, cs, bank, e, ec):
     Returns
     -------
     kp, ki, kd : float
-        The gains (also stored in ``cs[S_KP]``, ``cs[S_KI]``, ``cs[S_KD]``): command units per error unit for
+        The gains (also stored in ``cs[CS.kp]``, ``cs[CS.ki]``, ``cs[CS.kd]``): command units per error unit for
         ``kp``, per error unit and second for ``ki``, command units times seconds per error unit for ``kd``.
     """
     return scheduled_gains_into(cp, cs, bank, e, ec, np.empty(exact_work_size(bank)))
@@ -161,21 +217,21 @@ def scheduled_gains_into(cp, cs, bank, e, ec, work):
     Returns
     -------
     kp, ki, kd : float
-        The gains (also stored in ``cs[S_KP]``, ``cs[S_KI]``, ``cs[S_KD]``): command units per error unit for
+        The gains (also stored in ``cs[CS.kp]``, ``cs[CS.ki]``, ``cs[CS.kd]``): command units per error unit for
         ``kp``, per error unit and second for ``ki``, command units times seconds per error unit for ``kd``.
     """
-    kp, ki, kd = cp[C_KP], cp[C_KI], cp[C_KD]
-    if cp[C_TYPE] == CT_FAPID:
-        en = cp[C_KE] * e
-        ecn = cp[C_KEC] * ec
-        tab = cp[C_TABLE] != 0.0
-        kp = _clamp(kp + cp[C_DKP] * fuzzy_eval_into(bank, int(cp[C_FZ0]), en, ecn, tab, work), cp[C_KP_LO],
-                    cp[C_KP_HI])  # fmt: skip
-        ki = _clamp(ki + cp[C_DKI] * fuzzy_eval_into(bank, int(cp[C_FZ1]), en, ecn, tab, work), cp[C_KI_LO],
-                    cp[C_KI_HI])  # fmt: skip
-        kd = _clamp(kd + cp[C_DKD] * fuzzy_eval_into(bank, int(cp[C_FZ2]), en, ecn, tab, work), cp[C_KD_LO],
-                    cp[C_KD_HI])  # fmt: skip
-    cs[S_KP], cs[S_KI], cs[S_KD] = kp, ki, kd
+    kp, ki, kd = cp[CP.kp], cp[CP.ki], cp[CP.kd]
+    if cp[CP.type] == CT_FAPID:
+        en = cp[CP.ke] * e
+        ecn = cp[CP.kec] * ec
+        tab = cp[CP.table] != 0.0
+        kp = _clamp(kp + cp[CP.dkp] * fuzzy_eval_into(bank, int(cp[CP.fz0]), en, ecn, tab, work), cp[CP.kp_lo],
+                    cp[CP.kp_hi])  # fmt: skip
+        ki = _clamp(ki + cp[CP.dki] * fuzzy_eval_into(bank, int(cp[CP.fz1]), en, ecn, tab, work), cp[CP.ki_lo],
+                    cp[CP.ki_hi])  # fmt: skip
+        kd = _clamp(kd + cp[CP.dkd] * fuzzy_eval_into(bank, int(cp[CP.fz2]), en, ecn, tab, work), cp[CP.kd_lo],
+                    cp[CP.kd_hi])  # fmt: skip
+    cs[CS.kp], cs[CS.ki], cs[CS.kd] = kp, ki, kd
     return kp, ki, kd
 
 
@@ -201,7 +257,7 @@ def loop_command(cp, cs, bank, e, y, ts):
     Returns
     -------
     float
-        The command ``sign * v`` clamped to ``[cp[C_LO], cp[C_HI]]``, in the loop's output units (N for speed, rad of
+        The command ``sign * v`` clamped to ``[cp[CP.lo], cp[CP.hi]]``, in the loop's output units (N for speed, rad of
         pitch reference for depth, N m for pitch and heading).
     """
     return loop_command_into(cp, cs, bank, e, y, ts, np.empty(exact_work_size(bank)))
@@ -234,23 +290,23 @@ def loop_command_into(cp, cs, bank, e, y, ts, work):
     Returns
     -------
     float
-        The command ``sign * v`` clamped to ``[cp[C_LO], cp[C_HI]]``, in the loop's output units (N for speed, rad of
+        The command ``sign * v`` clamped to ``[cp[CP.lo], cp[CP.hi]]``, in the loop's output units (N for speed, rad of
         pitch reference for depth, N m for pitch and heading).
     """
     ec = front_end(cp, cs, e, y, ts)
-    typ = cp[C_TYPE]
+    typ = cp[CP.type]
     if typ == CT_FLC:
-        f = fuzzy_eval_into(bank, int(cp[C_FZ0]), cp[C_KE] * e, cp[C_KEC] * ec, cp[C_TABLE] != 0.0, work)
-        v = cp[C_KU] * f
-        if cp[C_FLC_INC] != 0.0:
-            v = cs[S_UPREV] + ts * v
-        cs[S_KP], cs[S_KI], cs[S_KD] = 0.0, 0.0, 0.0
+        f = fuzzy_eval_into(bank, int(cp[CP.fz0]), cp[CP.ke] * e, cp[CP.kec] * ec, cp[CP.table] != 0.0, work)
+        v = cp[CP.ku] * f
+        if cp[CP.flc_inc] != 0.0:
+            v = cs[CS.uprev] + ts * v
+        cs[CS.kp], cs[CS.ki], cs[CS.kd] = 0.0, 0.0, 0.0
     else:
         kp, _, kd = scheduled_gains_into(cp, cs, bank, e, ec, work)
-        rate = -cs[S_DY] if cp[C_DMEAS] != 0.0 else ec
-        v = kp * e + cs[S_I] + kd * rate
-    cs[S_V] = v
-    return _clamp(cp[C_SIGN] * v, cp[C_LO], cp[C_HI])
+        rate = -cs[CS.dy] if cp[CP.dmeas] != 0.0 else ec
+        v = kp * e + cs[CS.i] + kd * rate
+    cs[CS.v] = v
+    return _clamp(cp[CP.sign] * v, cp[CP.lo], cp[CP.hi])
 
 
 @njit(cache=True, _nrt=False)
@@ -268,24 +324,24 @@ def loop_update(cp, cs, u_sat, ts):
     ts : float
         Sample time [s].
     """
-    u_pid = cp[C_SIGN] * u_sat  # back to the controller's own sign
-    cs[S_UPREV] = u_pid
-    if cp[C_TYPE] == CT_FLC:
+    u_pid = cp[CP.sign] * u_sat  # back to the controller's own sign
+    cs[CS.uprev] = u_pid
+    if cp[CP.type] == CT_FLC:
         return
-    v = cs[S_V]
-    inc = cs[S_KI] * cs[S_E]
-    aw = cp[C_AW]
+    v = cs[CS.v]
+    inc = cs[CS.ki] * cs[CS.e]
+    aw = cp[CP.aw]
     if aw == AW_CONDITIONAL:
         if (v > u_pid and inc > 0.0) or (v < u_pid and inc < 0.0):
             inc = 0.0
-        cs[S_I] += ts * inc
+        cs[CS.i] += ts * inc
     elif aw == AW_BACK_CALCULATION:
-        kt = cp[C_KT]
+        kt = cp[CP.kt]
         if kt <= 0.0:
-            kt = cs[S_KI] / cs[S_KP] if cs[S_KP] > 0.0 else 0.0
-        cs[S_I] += ts * (inc + kt * (u_pid - v))
+            kt = cs[CS.ki] / cs[CS.kp] if cs[CS.kp] > 0.0 else 0.0
+        cs[CS.i] += ts * (inc + kt * (u_pid - v))
     else:
-        cs[S_I] += ts * inc
+        cs[CS.i] += ts * inc
 
 
 @njit(cache=True)
@@ -308,17 +364,17 @@ def reference_rates(cp, cs, r, ts):
     r_dot, r_ddot : float
         Filtered first and second time derivatives of the reference (units/s, units/s^2).
     """
-    if cs[S_INIT] == 0.0:
-        cs[S_RPREV] = r
-        cs[S_RD] = 0.0
-        cs[S_RDPREV] = 0.0
-        cs[S_RDD] = 0.0
-        cs[S_INIT] = 1.0
-    dr = r - cs[S_RPREV]
-    if cp[C_ANGLE] != 0.0:
+    if cs[CS.init] == 0.0:
+        cs[CS.rprev] = r
+        cs[CS.rd] = 0.0
+        cs[CS.rdprev] = 0.0
+        cs[CS.rdd] = 0.0
+        cs[CS.init] = 1.0
+    dr = r - cs[CS.rprev]
+    if cp[CP.angle] != 0.0:
         dr = wrap_angle(dr)
-    cs[S_RD] = _filtered_rate(cs[S_RD], dr, cp[C_TF], ts)
-    cs[S_RDD] = _filtered_rate(cs[S_RDD], cs[S_RD] - cs[S_RDPREV], cp[C_TF], ts)
-    cs[S_RPREV] = r
-    cs[S_RDPREV] = cs[S_RD]
-    return cs[S_RD], cs[S_RDD]
+    cs[CS.rd] = _filtered_rate(cs[CS.rd], dr, cp[CP.tf], ts)
+    cs[CS.rdd] = _filtered_rate(cs[CS.rdd], cs[CS.rd] - cs[CS.rdprev], cp[CP.tf], ts)
+    cs[CS.rprev] = r
+    cs[CS.rdprev] = cs[CS.rd]
+    return cs[CS.rd], cs[CS.rdd]

@@ -19,45 +19,7 @@ import numpy as np
 from pydantic import ConfigDict, Field, model_validator
 
 from auvtrack.config import Config
-from auvtrack.control.laws import (
-    AW_BACK_CALCULATION,
-    AW_CONDITIONAL,
-    AW_NONE,
-    C_ANGLE,
-    C_AW,
-    C_DF1,
-    C_DF2,
-    C_DKD,
-    C_DKI,
-    C_DKP,
-    C_DMEAS,
-    C_FLC_INC,
-    C_FZ0,
-    C_FZ1,
-    C_FZ2,
-    C_HI,
-    C_KD,
-    C_KD_HI,
-    C_KD_LO,
-    C_KE,
-    C_KEC,
-    C_KI,
-    C_KI_HI,
-    C_KI_LO,
-    C_KP,
-    C_KP_HI,
-    C_KP_LO,
-    C_KT,
-    C_KU,
-    C_LO,
-    C_SIGN,
-    C_TABLE,
-    C_TF,
-    C_TYPE,
-    C_U0,
-    CONTROLLER_TYPES,
-    N_CP,
-)
+from auvtrack.control.laws import AW_BACK_CALCULATION, AW_CONDITIONAL, AW_NONE, CONTROLLER_TYPES, CP, N_CP
 from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig
 
@@ -197,34 +159,34 @@ class Autopilot(Config):
         block = np.zeros((len(LOOPS), N_CP))
         for row, (name, spec) in enumerate(self.loops().items()):
             c = block[row]
-            c[C_TYPE] = CONTROLLER_TYPES[spec.type]
-            c[C_KP], c[C_KI], c[C_KD] = spec.kp, spec.ki, spec.kd
-            c[C_TF] = spec.derivative_filter
+            c[CP.type] = CONTROLLER_TYPES[spec.type]
+            c[CP.kp], c[CP.ki], c[CP.kd] = spec.kp, spec.ki, spec.kd
+            c[CP.tf] = spec.derivative_filter
             lim = spec.output_limit if spec.output_limit is not None else limits[name]
             if name == "depth":
                 lim = min(lim, limits["depth"])
-            c[C_LO], c[C_HI] = -lim, lim
-            c[C_SIGN] = -1.0 if name == "depth" else 1.0  # deeper reference (e > 0) -> nose down (theta < 0)
-            c[C_DMEAS] = 1.0 if spec.derivative_on == "measurement" else 0.0
-            c[C_AW] = AW_CODES[spec.anti_windup]
-            c[C_KT] = spec.tracking_gain
-            c[C_ANGLE] = 1.0 if name == "heading" else 0.0
-            c[C_KE], c[C_KEC] = spec.ke, spec.kec
-            c[C_FZ0], c[C_FZ1], c[C_FZ2] = FZ_DKP, FZ_DKI, FZ_DKD
+            c[CP.lo], c[CP.hi] = -lim, lim
+            c[CP.sign] = -1.0 if name == "depth" else 1.0  # deeper reference (e > 0) -> nose down (theta < 0)
+            c[CP.dmeas] = 1.0 if spec.derivative_on == "measurement" else 0.0
+            c[CP.aw] = AW_CODES[spec.anti_windup]
+            c[CP.kt] = spec.tracking_gain
+            c[CP.angle] = 1.0 if name == "heading" else 0.0
+            c[CP.ke], c[CP.kec] = spec.ke, spec.kec
+            c[CP.fz0], c[CP.fz1], c[CP.fz2] = FZ_DKP, FZ_DKI, FZ_DKD
             if spec.type == "FLC":
-                c[C_FZ0] = FZ_FLC
-            c[C_DKP] = spec.dkp / out_edges.get(FZ_DKP, 1.0)
-            c[C_DKI] = spec.dki / out_edges.get(FZ_DKI, 1.0)
-            c[C_DKD] = spec.dkd / out_edges.get(FZ_DKD, 1.0)
+                c[CP.fz0] = FZ_FLC
+            c[CP.dkp] = spec.dkp / out_edges.get(FZ_DKP, 1.0)
+            c[CP.dki] = spec.dki / out_edges.get(FZ_DKI, 1.0)
+            c[CP.dkd] = spec.dkd / out_edges.get(FZ_DKD, 1.0)
             box = spec.reachable_box()
-            c[C_KP_LO], c[C_KP_HI] = box.kp
-            c[C_KI_LO], c[C_KI_HI] = box.ki
-            c[C_KD_LO], c[C_KD_HI] = box.kd
-            c[C_TABLE] = 1.0 if spec.fuzzy_path == "table" else 0.0
-            c[C_KU] = spec.ku / out_edges.get(FZ_FLC, 1.0)
-            c[C_FLC_INC] = 1.0 if spec.flc_mode == "incremental" else 0.0
-            c[C_DF1], c[C_DF2] = spec.k1, spec.k2
-            c[C_U0] = _clamp(trim.get(name, 0.0), c[C_LO], c[C_HI])
+            c[CP.kp_lo], c[CP.kp_hi] = box.kp
+            c[CP.ki_lo], c[CP.ki_hi] = box.ki
+            c[CP.kd_lo], c[CP.kd_hi] = box.kd
+            c[CP.table] = 1.0 if spec.fuzzy_path == "table" else 0.0
+            c[CP.ku] = spec.ku / out_edges.get(FZ_FLC, 1.0)
+            c[CP.flc_inc] = 1.0 if spec.flc_mode == "incremental" else 0.0
+            c[CP.df1], c[CP.df2] = spec.k1, spec.k2
+            c[CP.u0] = _clamp(trim.get(name, 0.0), c[CP.lo], c[CP.hi])
         return block
 
 

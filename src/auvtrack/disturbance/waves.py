@@ -4,7 +4,7 @@
 while the vehicle is inside the window ``x_min <= x <= x_max`` and zero outside. The paper gives A_u = 0.3,
 A_v = 0.5, f = 0.1 Hz, window 60-120 m, and "a phase difference" between surge and sway (chosen in the scenario
 file). The phase reference ``t0`` is 0 (phase referenced to absolute time) or, by default, the first sample at
-which the vehicle is inside the window (``D_PHASE_REF = 1``): then every controller meets the wave with the same
+which the vehicle is inside the window (``WAVE.phase_ref = 1``): then every controller meets the wave with the same
 phase, whatever its speed, so a comparison is not decided by when each vehicle happened to arrive. Before that
 sample the kernel passes ``t0 < 0`` and the wave is off.
 """
@@ -19,9 +19,25 @@ from numba import njit
 from pydantic import Field
 
 from auvtrack.config import Config
+from auvtrack.layout import layout, size
 
-D_WAVE_ON, D_AU, D_AV, D_FREQ, D_PHASE_U, D_PHASE_V, D_X_MIN, D_X_MAX, D_PHASE_REF = range(9)
-N_DIST = 9
+# the packed disturbance row, declared once: ``WAVE.<name>`` is the index of a field
+WAVE = layout(
+    "WaveRow",
+    [
+        ("wave_on", "-", "1: the wave acts"),
+        ("au", "m/s^2", "surge acceleration amplitude"),
+        ("av", "m/s^2", "sway acceleration amplitude"),
+        ("freq", "Hz", "wave frequency"),
+        ("phase_u", "rad", "surge phase"),
+        ("phase_v", "rad", "sway phase"),
+        ("x_min", "m", "start of the wave window (north position)"),
+        ("x_max", "m", "end of the wave window"),
+        ("phase_ref", "-", "1: the phase is referenced to the window entry, 0: to t = 0"),
+    ],
+    "Packed wave disturbance of one run.",
+)
+N_DIST = size(WAVE)
 
 
 @njit(cache=True, inline="always")
@@ -37,7 +53,7 @@ def wave_acceleration(d, t, x, t0):
     t : float
         Time [s].
     x : float
-        North position of the vehicle [m]; the wave acts only inside ``[d[D_X_MIN], d[D_X_MAX]]``.
+        North position of the vehicle [m]; the wave acts only inside ``[d[WAVE.x_min], d[WAVE.x_max]]``.
     t0 : float
         Phase reference [s] (:func:`wave_phase_reference`); negative before the wave starts.
 
@@ -46,10 +62,10 @@ def wave_acceleration(d, t, x, t0):
     a_u, a_v : float
         Surge and sway accelerations [m/s^2]; zero outside the window or when the wave is off.
     """
-    if d[D_WAVE_ON] == 0.0 or t0 < 0.0 or x < d[D_X_MIN] or x > d[D_X_MAX]:
+    if d[WAVE.wave_on] == 0.0 or t0 < 0.0 or x < d[WAVE.x_min] or x > d[WAVE.x_max]:
         return 0.0, 0.0
-    w = 2.0 * math.pi * d[D_FREQ] * (t - t0)
-    return d[D_AU] * math.sin(w + d[D_PHASE_U]), d[D_AV] * math.sin(w + d[D_PHASE_V])
+    w = 2.0 * math.pi * d[WAVE.freq] * (t - t0)
+    return d[WAVE.au] * math.sin(w + d[WAVE.phase_u]), d[WAVE.av] * math.sin(w + d[WAVE.phase_v])
 
 
 @njit(cache=True)
@@ -104,7 +120,7 @@ def wave_phase_reference(d, t0, t, x):
     float
         ``t`` if the vehicle has just entered the wave window of an active wave, otherwise ``t0`` [s].
     """
-    if t0 < 0.0 and d[D_WAVE_ON] != 0.0 and d[D_X_MIN] <= x <= d[D_X_MAX]:
+    if t0 < 0.0 and d[WAVE.wave_on] != 0.0 and d[WAVE.x_min] <= x <= d[WAVE.x_max]:
         return t
     return t0
 
@@ -129,9 +145,9 @@ class Waves(Config):
     def pack(self) -> np.ndarray:
         """Packed vector (N_DIST) for the kernel."""
         d = np.zeros(N_DIST)
-        d[D_WAVE_ON] = 1.0 if self.enabled else 0.0
-        d[D_AU], d[D_AV], d[D_FREQ] = self.amplitude_u, self.amplitude_v, self.frequency
-        d[D_PHASE_U], d[D_PHASE_V] = math.radians(self.phase_u_deg), math.radians(self.phase_v_deg)
-        d[D_X_MIN], d[D_X_MAX] = self.x_min, self.x_max
-        d[D_PHASE_REF] = 1.0 if self.phase_reference == "window_entry" else 0.0
+        d[WAVE.wave_on] = 1.0 if self.enabled else 0.0
+        d[WAVE.au], d[WAVE.av], d[WAVE.freq] = self.amplitude_u, self.amplitude_v, self.frequency
+        d[WAVE.phase_u], d[WAVE.phase_v] = math.radians(self.phase_u_deg), math.radians(self.phase_v_deg)
+        d[WAVE.x_min], d[WAVE.x_max] = self.x_min, self.x_max
+        d[WAVE.phase_ref] = 1.0 if self.phase_reference == "window_entry" else 0.0
         return d

@@ -27,11 +27,30 @@ from numba import njit
 from pydantic import ConfigDict, Field
 
 from auvtrack.config import Config
+from auvtrack.layout import layout, pack, size
 
-A_TAUU_MAX, A_TAUR_MAX, A_DELTA_MAX, A_PLANE_MAP, A_PLANE_K = 0, 1, 2, 3, 4
-A_RATE_U, A_RATE_D, A_RATE_R, A_LAG_U, A_LAG_D, A_LAG_R = 5, 6, 7, 8, 9, 10
-A_INIT_U, A_INIT_D, A_INIT_R = 11, 12, 13  # actuator states at t = 0 (the trim, or zero for a cold start)
-N_ACT = 14
+# the packed actuator row, declared once: ``ACT.<name>`` is the index of a field
+ACT = layout(
+    "ActuatorRow",
+    [
+        ("tauu_max", "N", "thrust limit"),
+        ("taur_max", "N m", "yaw moment limit"),
+        ("delta_max", "rad", "stern-plane angle limit"),
+        ("plane_map", "-", "plane moment map code (PLANE_CONSTANT, PLANE_SPEED_SQUARED)"),
+        ("plane_k", "N m/rad", "plane moment gain (speed-squared map: N m s^2/(m^2 rad))"),
+        ("rate_u", "N/s", "thrust rate limit (0: none)"),
+        ("rate_d", "rad/s", "plane rate limit (0: none)"),
+        ("rate_r", "N m/s", "yaw moment rate limit (0: none)"),
+        ("lag_u", "s", "thruster time constant (0: none)"),
+        ("lag_d", "s", "plane servo time constant (0: none)"),
+        ("lag_r", "s", "rudder time constant (0: none)"),
+        ("init_u", "N", "thrust at t = 0 (the trim, or zero for a cold start)"),
+        ("init_d", "rad", "plane angle at t = 0"),
+        ("init_r", "N m", "yaw moment at t = 0"),
+    ],
+    "Packed actuator settings and initial states.",
+)
+N_ACT = size(ACT)
 PLANE_CONSTANT, PLANE_SPEED_SQUARED = 0, 1
 
 _DEFAULT_PLANE_GAIN = 1000.0 / math.radians(30.0)
@@ -69,17 +88,27 @@ class ActuatorConfig(Config):
         initial : (tau_u [N], delta [rad], tau_r [N m])
             Actuator states at t = 0 (the trim of a trimmed start).
         """
-        a = np.empty(N_ACT)
-        a[A_INIT_U], a[A_INIT_D], a[A_INIT_R] = initial
-        a[A_TAUU_MAX], a[A_TAUR_MAX] = self.tau_u_max, self.tau_r_max
-        a[A_DELTA_MAX] = math.radians(self.plane_max_deg)
-        if self.plane_map == "constant":
-            a[A_PLANE_MAP], a[A_PLANE_K] = PLANE_CONSTANT, self.plane_moment_per_rad
-        else:
-            a[A_PLANE_MAP], a[A_PLANE_K] = PLANE_SPEED_SQUARED, self.plane_moment_per_rad_u2
-        a[A_RATE_U], a[A_RATE_D], a[A_RATE_R] = self.tau_u_rate, math.radians(self.plane_rate_deg), self.tau_r_rate
-        a[A_LAG_U], a[A_LAG_D], a[A_LAG_R] = self.tau_u_lag, self.plane_lag, self.tau_r_lag
-        return a
+        constant = self.plane_map == "constant"
+        return pack(
+            ACT,
+            {
+                "tauu_max": self.tau_u_max,
+                "taur_max": self.tau_r_max,
+                "delta_max": math.radians(self.plane_max_deg),
+                "plane_map": PLANE_CONSTANT if constant else PLANE_SPEED_SQUARED,
+                "plane_k": self.plane_moment_per_rad if constant else self.plane_moment_per_rad_u2,
+                "rate_u": self.tau_u_rate,
+                "rate_d": math.radians(self.plane_rate_deg),
+                "rate_r": self.tau_r_rate,
+                "lag_u": self.tau_u_lag,
+                "lag_d": self.plane_lag,
+                "lag_r": self.tau_r_lag,
+                "init_u": initial[0],
+                "init_d": initial[1],
+                "init_r": initial[2],
+            },
+            default=None,
+        )
 
     def limits(self, speed: float) -> dict[str, float]:
         """The largest force and moments the actuators can apply at surge speed ``speed`` [m/s].
@@ -99,7 +128,7 @@ class ActuatorConfig(Config):
     def pitch_moment_limit(self, speed: float) -> float:
         """Largest pitch moment the plane can give at surge speed ``speed`` [m/s], in N m."""
         a = self.pack()
-        return abs(plane_gain(a, speed)) * a[A_DELTA_MAX]
+        return abs(plane_gain(a, speed)) * a[ACT.delta_max]
 
 
 @njit(cache=True, inline="always")
@@ -116,11 +145,11 @@ def plane_gain(a, u):
     Returns
     -------
     float
-        Plane moment gain [N m/rad]: ``a[A_PLANE_K]`` (constant map) or ``a[A_PLANE_K] u |u|``.
+        Plane moment gain [N m/rad]: ``a[ACT.plane_k]`` (constant map) or ``a[ACT.plane_k] u |u|``.
     """
-    if a[A_PLANE_MAP] == PLANE_CONSTANT:
-        return a[A_PLANE_K]
-    return a[A_PLANE_K] * u * abs(u)
+    if a[ACT.plane_map] == PLANE_CONSTANT:
+        return a[ACT.plane_k]
+    return a[ACT.plane_k] * u * abs(u)
 
 
 @njit(cache=True, inline="always")
@@ -157,16 +186,16 @@ def actuator_step(a, cmd_u, cmd_q, cmd_r, u, act, ts, achievable):
     achievable : ndarray (3,)
         Receives the saturated command in command units (for anti-windup).
     """
-    tu = _clamp(cmd_u, -a[A_TAUU_MAX], a[A_TAUU_MAX])
-    tr = _clamp(cmd_r, -a[A_TAUR_MAX], a[A_TAUR_MAX])
+    tu = _clamp(cmd_u, -a[ACT.tauu_max], a[ACT.tauu_max])
+    tr = _clamp(cmd_r, -a[ACT.taur_max], a[ACT.taur_max])
     g = plane_gain(a, u)
-    dmax = a[A_DELTA_MAX]
+    dmax = a[ACT.delta_max]
     if abs(g) > 1e-9:
         d_target = _clamp(cmd_q / g, -dmax, dmax)
     else:  # no authority at rest with the speed-squared map: hold the plane at its limit toward the command
         d_target = dmax if cmd_q > 0 else (-dmax if cmd_q < 0 else 0.0)
     achievable[0], achievable[1], achievable[2] = tu, g * d_target, tr
-    act[0] = _move(act[0], tu, a[A_LAG_U], a[A_RATE_U], ts)
-    act[1] = _move(act[1], d_target, a[A_LAG_D], a[A_RATE_D], ts)
-    act[2] = _move(act[2], tr, a[A_LAG_R], a[A_RATE_R], ts)
+    act[0] = _move(act[0], tu, a[ACT.lag_u], a[ACT.rate_u], ts)
+    act[1] = _move(act[1], d_target, a[ACT.lag_d], a[ACT.rate_d], ts)
+    act[2] = _move(act[2], tr, a[ACT.lag_r], a[ACT.rate_r], ts)
     return act[0], g * act[1], act[2]

@@ -22,12 +22,32 @@ from pydantic import ConfigDict, Field, ValidationError, field_validator, model_
 from auvtrack.config import StrictTypes
 from auvtrack.errors import ConfigError, from_pydantic
 from auvtrack.io import read_toml_file
+from auvtrack.layout import layout, size
 
-# Index of each entry of the packed parameter vector that the compiled kernel reads (see ``pack``).
-P_M11, P_M22, P_M33, P_M55, P_M66 = 0, 1, 2, 3, 4
-P_XU, P_XUU, P_YV, P_YVV, P_ZW, P_ZWW, P_MQ, P_MQQ, P_NR, P_NRR = 5, 6, 7, 8, 9, 10, 11, 12, 13, 14
-P_GMLB = 15
-N_PARAMS = 16
+# The packed parameter vector the compiled model reads (see ``pack``): ``VP.<name>`` is the index of a field.
+VP = layout(
+    "VehicleParamsRow",
+    [
+        ("m11", "kg", "m - X_udot"),
+        ("m22", "kg", "m - Y_vdot"),
+        ("m33", "kg", "m - Z_wdot"),
+        ("m55", "kg m^2", "I_y - M_qdot"),
+        ("m66", "kg m^2", "I_z - N_rdot"),
+        ("xu", "N s/m", "-X_u (linear surge damping, magnitude)"),
+        ("xuu", "N s^2/m^2", "-X_u|u|"),
+        ("yv", "N s/m", "-Y_v"),
+        ("yvv", "N s^2/m^2", "-Y_v|v|"),
+        ("zw", "N s/m", "-Z_w"),
+        ("zww", "N s^2/m^2", "-Z_w|w|"),
+        ("mq", "N m s/rad", "-M_q"),
+        ("mqq", "N m s^2/rad^2", "-M_q|q|"),
+        ("nr", "N m s/rad", "-N_r"),
+        ("nrr", "N m s^2/rad^2", "-N_r|r|"),
+        ("gmlb", "N m", "GM_L B, the restoring moment per sin(theta)"),
+    ],
+    "Packed parameters of the paper's 5-DOF vehicle.",
+)
+N_PARAMS = size(VP)
 
 _ADDED_MASS = ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")
 _DAMPING = ("X_u", "Y_v", "Z_w", "M_q", "N_r", "X_uu", "Y_vv", "Z_ww", "M_qq", "N_rr")
@@ -127,18 +147,18 @@ class VehicleParams(StrictTypes):
     def pack(self) -> np.ndarray:
         """The float64 vector of length ``N_PARAMS`` that the compiled model reads.
 
-        Damping entries are stored as positive magnitudes (``d11 = p[P_XU] + p[P_XUU] * |u|``).
+        Damping entries are stored as positive magnitudes (``d11 = p[VP.xu] + p[VP.xuu] * |u|``).
         """
         inertia = self.inertia()
         p = np.empty(N_PARAMS)
-        p[P_M11], p[P_M22], p[P_M33] = inertia["m11"], inertia["m22"], inertia["m33"]
-        p[P_M55], p[P_M66] = inertia["m55"], inertia["m66"]
-        p[P_XU], p[P_XUU] = -self.X_u, -self.X_uu
-        p[P_YV], p[P_YVV] = -self.Y_v, -self.Y_vv
-        p[P_ZW], p[P_ZWW] = -self.Z_w, -self.Z_ww
-        p[P_MQ], p[P_MQQ] = -self.M_q, -self.M_qq
-        p[P_NR], p[P_NRR] = -self.N_r, -self.N_rr
-        p[P_GMLB] = self.restoring
+        p[VP.m11], p[VP.m22], p[VP.m33] = inertia["m11"], inertia["m22"], inertia["m33"]
+        p[VP.m55], p[VP.m66] = inertia["m55"], inertia["m66"]
+        p[VP.xu], p[VP.xuu] = -self.X_u, -self.X_uu
+        p[VP.yv], p[VP.yvv] = -self.Y_v, -self.Y_vv
+        p[VP.zw], p[VP.zww] = -self.Z_w, -self.Z_ww
+        p[VP.mq], p[VP.mqq] = -self.M_q, -self.M_qq
+        p[VP.nr], p[VP.nrr] = -self.N_r, -self.N_rr
+        p[VP.gmlb] = self.restoring
         return p
 
 

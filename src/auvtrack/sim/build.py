@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from auvtrack.sim.config import Simulation
-from auvtrack.sim.kernel import N_REF, R_PSI, R_THETA, R_U, R_X, R_Y, R_Z
+from auvtrack.sim.kernel import N_REF, REF
 from auvtrack.sim.runner import RunSpec
 
 if TYPE_CHECKING:
@@ -38,13 +38,24 @@ def sample_references(refs: References, sim: Simulation) -> np.ndarray:
     t = np.arange(sim.n_steps) * sim.sample_time
     out = np.zeros((sim.n_steps, N_REF))
     ts = sim.sample_time
-    out[:, R_U] = refs.speed.sample(t, ts)
-    out[:, R_Z] = refs.depth.sample(t, ts)
-    out[:, R_PSI] = np.radians(refs.heading_deg.sample(t, ts))
-    out[:, R_THETA] = np.radians(refs.pitch_deg.sample(t, ts))
+    out[:, REF.u] = refs.speed.sample(t, ts)
+    out[:, REF.z] = refs.depth.sample(t, ts)
+    out[:, REF.psi] = np.radians(refs.heading_deg.sample(t, ts))
+    out[:, REF.theta] = np.radians(refs.pitch_deg.sample(t, ts))
     if refs.path is not None:
-        out[:, R_X], out[:, R_Y] = refs.path.point(t)
+        out[:, REF.x], out[:, REF.y] = refs.path.point(t)
     return out
+
+
+def cruise_speed(reference: np.ndarray) -> float:
+    """The cruise speed of a sampled reference [m/s]: the largest speed reference (1 m/s if it is zero).
+
+    Parameters
+    ----------
+    reference : ndarray, shape (n_steps, N_REF)
+        Sampled references (:func:`sample_references`).
+    """
+    return float(np.max(np.abs(reference[:, REF.u]))) or 1.0
 
 
 def scenario_runs(
@@ -69,7 +80,7 @@ def scenario_runs(
     if check_stability and scenario.stability_gate == "require":
         from auvtrack.control.certification import require_stable  # loaded only when a gate runs
 
-        cruise = float(np.max(np.abs(reference[:, 0]))) or 1.0
+        cruise = cruise_speed(reference)
         for name in names:
             # the gains were designed for the nominal vehicle: that is what they must be stable for
             require_stable(

@@ -12,23 +12,7 @@ import numpy as np
 from auvtrack._version import __version__
 from auvtrack.io import atomic_write
 from auvtrack.model.dynamics import STATE_NAMES, STATE_UNITS
-from auvtrack.sim.kernel import (
-    A_3D_SSE,
-    A_DIVERGED,
-    A_EFFORT,
-    A_IAE,
-    A_LAT_SSE,
-    A_POS_MAX,
-    A_POS_SSE,
-    A_SAT,
-    A_SSE,
-    A_STEPS,
-    A_TV,
-    A_XT_SSE,
-    LOOP_NAMES,
-    SIGNAL_NAMES,
-    SIGNAL_UNITS,
-)
+from auvtrack.sim.kernel import ACC, LOOP_NAMES, SIGNAL_NAMES, SIGNAL_UNITS
 
 # the accumulator summary key that holds the RMSE of each scenario metric (Scenario.metric, the tracked error)
 TRACKED_ERROR_KEY = {
@@ -64,23 +48,23 @@ def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True)
         Metric name -> value: RMS errors and IAE in the loops' units (m/s, m, rad; IAE times s), efforts,
         saturation fractions [-], ``diverged`` (bool) and ``simulated_time`` [s].
     """
-    n = max(acc[A_STEPS], 1.0)
+    n = max(acc[ACC.steps], 1.0)
     out: dict[str, float] = {}
     for i, loop in enumerate(LOOP_NAMES):
-        out[f"rms_e_{loop}"] = float(np.sqrt(acc[A_SSE + i] / n))
-        out[f"iae_{loop}"] = float(acc[A_IAE + i])
+        out[f"rms_e_{loop}"] = float(np.sqrt(acc[ACC.sse + i] / n))
+        out[f"iae_{loop}"] = float(acc[ACC.iae + i])
     for i, name in enumerate(("tau_u", "tau_q", "tau_r")):
-        out[f"effort_{name}"] = float(acc[A_EFFORT + i])
-        out[f"saturated_{name}"] = float(acc[A_SAT + i] / n)
-        out[f"total_variation_{name}"] = float(acc[A_TV + i])
+        out[f"effort_{name}"] = float(acc[ACC.effort + i])
+        out[f"saturated_{name}"] = float(acc[ACC.sat + i] / n)
+        out[f"total_variation_{name}"] = float(acc[ACC.tv + i])
     nan = float("nan")
-    out["rms_position_error"] = float(np.sqrt(acc[A_POS_SSE] / n)) if tracks_path else nan
-    out["max_position_error"] = float(acc[A_POS_MAX]) if tracks_path else nan
-    out["rms_lateral_error"] = float(np.sqrt(acc[A_LAT_SSE] / n)) if tracks_path else nan
-    out["rms_cross_track"] = float(np.sqrt(acc[A_XT_SSE] / n)) if tracks_path else nan
-    out["rms_tracking_3d"] = float(np.sqrt(acc[A_3D_SSE] / n)) if tracks_path else nan
-    out["diverged"] = bool(acc[A_DIVERGED])
-    out["simulated_time"] = float(acc[A_STEPS] * ts)
+    out["rms_position_error"] = float(np.sqrt(acc[ACC.pos_sse] / n)) if tracks_path else nan
+    out["max_position_error"] = float(acc[ACC.pos_max]) if tracks_path else nan
+    out["rms_lateral_error"] = float(np.sqrt(acc[ACC.lat_sse] / n)) if tracks_path else nan
+    out["rms_cross_track"] = float(np.sqrt(acc[ACC.xt_sse] / n)) if tracks_path else nan
+    out["rms_tracking_3d"] = float(np.sqrt(acc[ACC.sse_3d] / n)) if tracks_path else nan
+    out["diverged"] = bool(acc[ACC.diverged])
+    out["simulated_time"] = float(acc[ACC.steps] * ts)
     return out
 
 
@@ -94,8 +78,8 @@ class Result:
         Name of the run (usually the controller).
     time : ndarray (n,)
         Sample times [s]; row k holds the state at ``time[k]`` and the inputs applied over the next sample.
-    states : ndarray (n, 10)
-        ``STATE_NAMES`` in ``STATE_UNITS``.
+    states : ndarray (n, n_states)
+        The vehicle model's state, ``state_names`` in ``state_units`` (5-DOF model: ``STATE_NAMES``).
     signals : ndarray (n, N_SIG)
         Inputs, references, errors and scheduled gains: ``SIGNAL_NAMES`` in ``SIGNAL_UNITS``.
     summary : dict
@@ -104,6 +88,8 @@ class Result:
         The configuration that made the run (JSON-able).
     version : str
         auvtrack version.
+    state_names, state_units : tuple of str
+        Names and units of the state columns (the vehicle model's layout).
     """
 
     label: str
@@ -113,16 +99,18 @@ class Result:
     summary: dict[str, Any]
     config: dict[str, Any] = field(default_factory=dict)
     version: str = __version__
+    state_names: tuple[str, ...] = STATE_NAMES
+    state_units: tuple[str, ...] = STATE_UNITS
 
     @property
     def names(self) -> tuple[str, ...]:
         """All column names: states then signals."""
-        return (*STATE_NAMES, *SIGNAL_NAMES)
+        return (*self.state_names, *SIGNAL_NAMES)
 
     @property
     def units(self) -> dict[str, str]:
         """Unit of every column."""
-        return dict(zip(self.names, (*STATE_UNITS, *SIGNAL_UNITS), strict=True))
+        return dict(zip(self.names, (*self.state_units, *SIGNAL_UNITS), strict=True))
 
     @property
     def diverged(self) -> bool:
@@ -133,8 +121,8 @@ class Result:
         """A column by name, e.g. ``result["psi"]`` or ``result["tau_u"]``; ``"t"`` is the time."""
         if name in ("t", "time"):
             return self.time
-        if name in STATE_NAMES:
-            return self.states[:, STATE_NAMES.index(name)]
+        if name in self.state_names:
+            return self.states[:, self.state_names.index(name)]
         if name in SIGNAL_NAMES:
             return self.signals[:, SIGNAL_NAMES.index(name)]
         raise KeyError(f"unknown column {name!r}; columns: {', '.join(self.names)}")

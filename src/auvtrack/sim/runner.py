@@ -21,8 +21,10 @@ from auvtrack.fuzzy.compiled import empty_bank
 from auvtrack.guidance.config import Guidance
 from auvtrack.guidance.paths import Path
 from auvtrack.model.actuators import ActuatorConfig, plane_gain
+from auvtrack.model.interface import VehicleModel
 from auvtrack.model.linearize import trim_inputs
 from auvtrack.model.params import VehicleParams
+from auvtrack.model.registry import PAPER_5DOF
 from auvtrack.sim.config import Simulation
 from auvtrack.sim.kernel import N_ACC, N_SIG, run_batch
 from auvtrack.sim.limits import check_memory
@@ -49,6 +51,7 @@ class RunSpec:
     config: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None  # the horizontal path y = f(x), for the cross-track metrics (None: no path)
     start: str = "trim"  # "trim": actuators and integrators start at the trim of x0; "cold": at zero
+    vehicle_model: VehicleModel = PAPER_5DOF  # the equations of plant and controller model (one per batch)
 
     @property
     def tracks_path(self) -> bool:
@@ -65,13 +68,16 @@ def start_state(spec: RunSpec) -> tuple[dict[str, float], tuple[float, float, fl
     if spec.start != "trim":
         return {}, (0.0, 0.0, 0.0)
     a = spec.actuators
-    tau = trim_inputs(spec.plant, spec.x0)
+    tau = trim_inputs(spec.plant, spec.x0, spec.vehicle_model)
+    u0 = float(spec.x0[spec.vehicle_model.state_names.index("u")])
     tau_u = min(max(float(tau[0]), -a.tau_u_max), a.tau_u_max)
     tau_r = min(max(float(tau[2]), -a.tau_r_max), a.tau_r_max)
-    gain = plane_gain(a.pack(), float(spec.x0[5]))
+    gain = plane_gain(a.pack(), u0)
     dmax = math.radians(a.plane_max_deg)
     delta = min(max(float(tau[1]) / gain, -dmax), dmax) if abs(gain) > 1e-9 else 0.0
-    loops = {"speed": tau_u, "pitch": gain * delta, "heading": tau_r, "depth": float(spec.x0[3])}
+    names = spec.vehicle_model.state_names
+    theta0 = float(spec.x0[names.index("theta")]) if "theta" in names else 0.0
+    loops = {"speed": tau_u, "pitch": gain * delta, "heading": tau_r, "depth": theta0}
     return loops, (tau_u, delta, tau_r)
 
 
@@ -84,6 +90,10 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
     if not specs:
         raise ValueError("no runs to simulate")
     n = len(specs)
+    models = {s.vehicle_model.name for s in specs}
+    if len(models) > 1:  # the states of one batch have one length
+        raise ConfigError("vehicle.model", sorted(models), "runs of one batch must share the vehicle model")
+    vm = specs[0].vehicle_model
     if any(_uses_fuzzy(s.autopilot) for s in specs):
         from auvtrack.control.bank import default_bank
 
@@ -104,9 +114,10 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
         ref_idx[i] = ref_ids[key]
     starts = [start_state(s) for s in specs]
     return dict(
+        model=vm,
         x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
-        vp=np.stack([s.plant.pack() for s in specs]),
-        vc=np.stack([s.model.pack() for s in specs]),
+        vp=np.stack([vm.pack(s.plant) for s in specs]),
+        vc=np.stack([vm.pack(s.model) for s in specs]),
         act=np.stack([s.actuators.pack(act0) for s, (_, act0) in zip(specs, starts, strict=True)]),
         ctl=np.stack([s.autopilot.pack(s.actuators, edges, trim) for s, (trim, _) in zip(specs, starts, strict=True)]),
         bank=bank,
@@ -133,13 +144,13 @@ def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
     -------
     time : ndarray, shape (n_rec,)
         Recording times [s].
-    rec_s : ndarray, shape (N, n_rec, 10)
+    rec_s : ndarray, shape (N, n_rec, n_states)
         Recorded states (SI units).
     rec_g : ndarray, shape (N, n_rec, N_SIG)
         Recorded signals.
     acc : ndarray, shape (N, N_ACC)
         Accumulators.
-    final : ndarray, shape (N, 10)
+    final : ndarray, shape (N, n_states)
         Final states.
     """
     check_memory(sim, len(arrays["x0"]), record=record)  # refuse an oversized run before allocating anything
@@ -148,14 +159,15 @@ def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
     if arrays["refs"].shape[1] < n_steps:
         raise ValueError(f"references have {arrays['refs'].shape[1]} samples, need {n_steps}")
     n_rec = math.ceil(n_steps / sim.record_every) if record else 0
-    rec_s = np.zeros((n, n_rec, 10))
+    n_x = arrays["x0"].shape[1]
+    rec_s = np.zeros((n, n_rec, n_x))
     rec_g = np.zeros((n, n_rec, N_SIG))
     acc = np.zeros((n, N_ACC))
-    final = np.zeros((n, 10))
+    final = np.zeros((n, n_x))
     run_batch(
-        arrays["x0"], arrays["vp"], arrays["vc"], arrays["act"], arrays["ctl"], arrays["bank"], arrays["refs"],
-        arrays["ref_idx"], arrays["dist"], arrays["guid"], float(sim.sample_time), int(sim.substeps), int(n_steps),
-        int(sim.record_every), rec_s, rec_g, acc, final,
+        int(arrays["model"].code), arrays["x0"], arrays["vp"], arrays["vc"], arrays["act"], arrays["ctl"],
+        arrays["bank"], arrays["refs"], arrays["ref_idx"], arrays["dist"], arrays["guid"], float(sim.sample_time),
+        int(sim.substeps), int(n_steps), int(sim.record_every), rec_s, rec_g, acc, final,
     )  # fmt: skip
     time = np.arange(n_rec) * sim.record_every * sim.sample_time
     return time, rec_s, rec_g, acc, final
@@ -181,6 +193,8 @@ def run_batch_specs(specs: Sequence[RunSpec], sim: Simulation, record: bool = Tr
             states=rec_s[i],
             signals=rec_g[i],
             summary=summarize_accumulators(acc[i], sim.sample_time, s.tracks_path),
+            state_names=s.vehicle_model.state_names,
+            state_units=s.vehicle_model.state_units,
             config={**s.config, "simulation": sim.model_dump(), "autopilot": s.autopilot.model_dump()},
         )
         for i, s in enumerate(specs)

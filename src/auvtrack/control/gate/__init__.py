@@ -33,7 +33,7 @@ below 1 is a gain-reduction margin), the phase margin the smallest in magnitude 
 Families:
 
 ``PID``
-    exact; FAPID gains frozen at every vertex of the reachable box (``C_KP_LO`` ... ``C_KD_HI``), all
+    exact; FAPID gains frozen at every vertex of the reachable box (``CP.kp_lo`` ... ``CP.kd_hi``), all
     combinations over the FAPID loops: **frozen-gain vertex evidence** (the discrete stability conditions are
     not multi-affine in the gains, so the vertices do not prove the box, and frozen gains say nothing about fast
     scheduling).

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from auvtrack.control.spec import LOOPS
-from auvtrack.model.actuators import A_LAG_D, A_LAG_R, A_LAG_U
+from auvtrack.model.actuators import ACT
 
 __all__ = ["ACTUATOR_LOOPS", "PLANT_STATES"]
 
@@ -18,6 +18,10 @@ __all__ = ["ACTUATOR_LOOPS", "PLANT_STATES"]
 PLANT_STATES = ("z", "theta", "psi", "u", "v", "w", "q", "r")
 _KEEP = np.arange(2, 10)
 #: Actuator loops: name -> (actuator index in tau, lag field of the packed actuators, actuator unit name).
-ACTUATOR_LOOPS = {"speed": (0, A_LAG_U, "tau_u"), "pitch": (1, A_LAG_D, "delta"), "heading": (2, A_LAG_R, "tau_r")}
+ACTUATOR_LOOPS = {
+    "speed": (0, ACT.lag_u, "tau_u"),
+    "pitch": (1, ACT.lag_d, "delta"),
+    "heading": (2, ACT.lag_r, "tau_r"),
+}
 _ROW = {name: i for i, name in enumerate(LOOPS)}
 Gains = tuple[float, float, float]

@@ -11,7 +11,7 @@ import itertools
 import numpy as np
 
 from auvtrack.control.gate._common import _ROW, Gains
-from auvtrack.control.laws import C_KD_HI, C_KD_LO, C_KI_HI, C_KI_LO, C_KP_HI, C_KP_LO, CT_FAPID
+from auvtrack.control.laws import CP, CT_FAPID
 
 __all__ = ["BLOCK_LOOPS"]
 
@@ -42,7 +42,7 @@ def _fapid_vertices(ctl: np.ndarray, types: dict[str, int]) -> list[dict[str, Ga
             row = ctl[_ROW[loop]]
             axes = [
                 sorted({float(row[lo]), float(row[hi])})
-                for lo, hi in ((C_KP_LO, C_KP_HI), (C_KI_LO, C_KI_HI), (C_KD_LO, C_KD_HI))
+                for lo, hi in ((CP.kp_lo, CP.kp_hi), (CP.ki_lo, CP.ki_hi), (CP.kd_lo, CP.kd_hi))
             ]
             per_loop.append([(loop, v) for v in itertools.product(*axes)])
         if per_loop:

@@ -20,35 +20,13 @@ from auvtrack.control.gate._common import _KEEP, _ROW, ACTUATOR_LOOPS, PLANT_STA
 from auvtrack.control.gate.closed_loop import ClosedLoop
 from auvtrack.control.gate.flc import flc_linearisation
 from auvtrack.control.gate.margins import OpenLoop
-from auvtrack.control.laws import (
-    C_DMEAS,
-    C_FLC_INC,
-    C_KD,
-    C_KD_HI,
-    C_KD_LO,
-    C_KE,
-    C_KEC,
-    C_KI,
-    C_KI_HI,
-    C_KI_LO,
-    C_KP,
-    C_KP_HI,
-    C_KP_LO,
-    C_KU,
-    C_SIGN,
-    C_TF,
-    C_TYPE,
-    CT_DFFL,
-    CT_FAPID,
-    CT_FLC,
-    CT_OFF,
-    CT_PID,
-)
+from auvtrack.control.laws import CP, CT_DFFL, CT_FAPID, CT_FLC, CT_OFF, CT_PID
 from auvtrack.control.spec import LOOPS, Autopilot
 from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig, plane_gain
 from auvtrack.model.linearize import cruise_point, linearize
 from auvtrack.model.params import VehicleParams
+from auvtrack.model.registry import MODEL_PAPER5
 
 __all__ = ["discrete_closed_loop"]
 
@@ -68,13 +46,13 @@ def _pid_gains(row: np.ndarray, loop: str, gains: Mapping[str, Gains] | None) ->
     if gains is not None and loop in gains:
         kp, ki, kd = gains[loop]
         return float(kp), float(ki), float(kd)
-    if row[C_TYPE] == CT_FAPID:  # the gains at e = ec = 0 (f(0, 0) = 0): K0 projected into the box
+    if row[CP.type] == CT_FAPID:  # the gains at e = ec = 0 (f(0, 0) = 0): K0 projected into the box
         return (
-            float(np.clip(row[C_KP], row[C_KP_LO], row[C_KP_HI])),
-            float(np.clip(row[C_KI], row[C_KI_LO], row[C_KI_HI])),
-            float(np.clip(row[C_KD], row[C_KD_LO], row[C_KD_HI])),
+            float(np.clip(row[CP.kp], row[CP.kp_lo], row[CP.kp_hi])),
+            float(np.clip(row[CP.ki], row[CP.ki_lo], row[CP.ki_hi])),
+            float(np.clip(row[CP.kd], row[CP.kd_lo], row[CP.kd_hi])),
         )
-    return float(row[C_KP]), float(row[C_KI]), float(row[C_KD])
+    return float(row[CP.kp]), float(row[CP.ki]), float(row[CP.kd])
 
 
 def _dffl_jacobian(loop: str, row: np.ndarray, pc: np.ndarray, s0: np.ndarray, speed: float) -> np.ndarray:
@@ -84,10 +62,10 @@ def _dffl_jacobian(loop: str, row: np.ndarray, pc: np.ndarray, s0: np.ndarray, s
     def law(x: np.ndarray) -> float:
         s = np.ascontiguousarray(x[:10])
         if loop == "speed":
-            return dffl_surge(row, pc, s, x[10], x[11])
+            return dffl_surge(MODEL_PAPER5, row, pc, s, x[10], x[11])
         if loop == "pitch":
-            return dffl_pitch(row, pc, s, x[10], x[11], x[12])
-        return dffl_yaw(row, pc, s, x[10], x[11], x[12])
+            return dffl_pitch(MODEL_PAPER5, row, pc, s, x[10], x[11], x[12])
+        return dffl_yaw(MODEL_PAPER5, row, pc, s, x[10], x[11], x[12])
 
     jac = np.zeros(base.size)
     for i in range(base.size):
@@ -151,7 +129,7 @@ def discrete_closed_loop(
     ctl = autopilot.pack(actuators, edges)
     act = actuators.pack()
     pc = (model or plant).pack()
-    types = {loop: int(ctl[_ROW[loop], C_TYPE]) for loop in LOOPS}
+    types = {loop: int(ctl[_ROW[loop], CP.type]) for loop in LOOPS}
     g0 = float(plane_gain(act, speed))
     if types["pitch"] != CT_OFF and abs(g0) < 1e-9:
         raise ConfigError("speed", speed, "gives the stern plane no authority (speed-squared map)")
@@ -173,7 +151,7 @@ def discrete_closed_loop(
         if typ in (CT_PID, CT_FAPID):
             mem[loop] = {k: lin.add(f"{loop}.{k}") for k in ("I", "e_prev", "ec", "y_prev", "dy")}
         elif typ == CT_FLC:
-            keys = ("e_prev", "ec", "v_prev") if ctl[_ROW[loop], C_FLC_INC] != 0.0 else ("e_prev", "ec")
+            keys = ("e_prev", "ec", "v_prev") if ctl[_ROW[loop], CP.flc_inc] != 0.0 else ("e_prev", "ec")
             mem[loop] = {k: lin.add(f"{loop}.{k}") for k in keys}
         elif typ == CT_DFFL and loop == "pitch" and types["depth"] != CT_OFF:
             mem[loop] = {k: lin.add(f"{loop}.{k}") for k in ("r_prev", "rd", "rdd")}
@@ -203,7 +181,7 @@ def discrete_closed_loop(
         y = unit_row(ip[measurement[loop]])
         e = theta_ref - y if loop == "pitch" else -y  # constant references: deviation of the error
         m = mem[loop]
-        tf = float(row[C_TF])
+        tf = float(row[CP.tf])
         af, bf = tf / (tf + ts), 1.0 / (tf + ts)
         if typ == CT_OFF:
             continue
@@ -223,7 +201,7 @@ def discrete_closed_loop(
         start[loop] = [(f"{loop}.e_prev", e)]
         if typ == CT_FLC:
             fe, fec = (flc_slopes or {}).get(loop) or flc_linearisation(row, bank)
-            ku, ke, kec = float(row[C_KU]), float(row[C_KE]), float(row[C_KEC])
+            ku, ke, kec = float(row[CP.ku]), float(row[CP.ke]), float(row[CP.kec])
             law = ku * (fe * ke * e + fec * kec * ec)
             if "v_prev" in m:
                 v = unit_row(m["v_prev"]) + ts * law
@@ -238,10 +216,10 @@ def discrete_closed_loop(
             dy = af * unit_row(m["dy"]) + bf * (y - unit_row(m["y_prev"]))
             f[m["y_prev"]], f[m["dy"]] = y, dy
             start[loop].append((f"{loop}.y_prev", y))
-            rate = -dy if row[C_DMEAS] != 0.0 else ec
+            rate = -dy if row[CP.dmeas] != 0.0 else ec
             v = kp * e + unit_row(m["I"]) + kd * rate
             f[m["I"]] = unit_row(m["I"]) + ts * ki * e
-        out = row[C_SIGN] * v
+        out = row[CP.sign] * v
         if loop == "depth":
             theta_ref = out
         else:

@@ -11,13 +11,13 @@ from typing import Any
 
 import numpy as np
 
-from auvtrack.control.laws import C_FZ0, C_TABLE
+from auvtrack.control.laws import CP
 
 __all__ = ["FlcSlopeBox", "flc_linearisation", "flc_slope_box"]
 
 
 def _flc_system(cp_row: np.ndarray, use_table: bool | None) -> tuple[int, bool]:
-    return int(cp_row[C_FZ0]), (cp_row[C_TABLE] != 0.0) if use_table is None else bool(use_table)
+    return int(cp_row[CP.fz0]), (cp_row[CP.table] != 0.0) if use_table is None else bool(use_table)
 
 
 def _flc_step(bank, s: int, tab: bool) -> float:
@@ -32,9 +32,9 @@ def _flc_step(bank, s: int, tab: bool) -> float:
 def flc_linearisation(cp_row: np.ndarray, bank, use_table: bool | None = None) -> tuple[float, float]:
     """Slopes ``(fe, fec)`` of the FLC's fuzzy system at the origin, in normalised units.
 
-    Central differences of :func:`auvtrack.fuzzy.compiled.fuzzy_eval` on the path the loop uses (``C_TABLE``)
+    Central differences of :func:`auvtrack.fuzzy.compiled.fuzzy_eval` on the path the loop uses (``CP.table``)
     unless ``use_table`` says otherwise. The loop's local law is then ``v = Ku (fe Ke e + fec Kec ec)``
-    (absolute) or ``v_k = v_{k-1} + Ts Ku (fe Ke e + fec Kec ec)`` (incremental), with ``Ku = cp_row[C_KU]``.
+    (absolute) or ``v_k = v_{k-1} + Ts Ku (fe Ke e + fec Kec ec)`` (incremental), with ``Ku = cp_row[CP.ku]``.
 
     The table path is bilinear, hence differentiable at the origin. The exact path with min-AND and triangular
     ZE terms is not (it has a cone at the origin): the slopes are then those along the axes, and the directional
@@ -113,7 +113,7 @@ def flc_slope_box(cp_row: np.ndarray, bank, use_table: bool | None = None, *, lo
     bank : FuzzyBank
         The compiled fuzzy systems.
     use_table : bool, optional
-        Override the loop's inference path (``cp_row[C_TABLE]``).
+        Override the loop's inference path (``cp_row[CP.table]``).
     loop : str
         Name of the loop, recorded in the result.
 

@@ -17,7 +17,7 @@ from auvtrack.control.gate.closed_loop import ClosedLoop
 from auvtrack.control.gate.discretise import discrete_closed_loop
 from auvtrack.control.gate.flc import FlcSlopeBox, flc_slope_box
 from auvtrack.control.gate.margins import LoopMargins, loop_margins
-from auvtrack.control.laws import C_TYPE, CT_DFFL, CT_FAPID, CT_FLC, CT_OFF, CT_PID
+from auvtrack.control.laws import CP, CT_DFFL, CT_FAPID, CT_FLC, CT_OFF, CT_PID
 from auvtrack.control.spec import LOOPS, Autopilot
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.params import VehicleParams
@@ -163,7 +163,7 @@ def gate(
 
     bank, edges = default_bank(input_width=autopilot.mf_width)
     ctl = autopilot.pack(actuators, edges)
-    types = {loop: int(ctl[_ROW[loop], C_TYPE]) for loop in LOOPS}
+    types = {loop: int(ctl[_ROW[loop], CP.type]) for loop in LOOPS}
     methods = {loop: _METHOD[_TYPE_NAME[t]] for loop, t in types.items() if t != CT_OFF}
     kw = dict(sample_time=sample_time, speed=speed, model=model)
     best: tuple[float, ClosedLoop, dict[str, Gains]] | None = None

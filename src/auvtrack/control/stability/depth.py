@@ -9,6 +9,7 @@ import numpy as np
 from auvtrack.control.stability._common import _check_tf, _finite, _gains3
 from auvtrack.errors import ConfigError
 from auvtrack.model.linearize import linearize
+from auvtrack.model.paper5dof import STATE
 from auvtrack.model.params import VehicleParams
 
 __all__ = ["depth_cascade_is_stable", "depth_cascade_matrix", "depth_cascade_poles"]
@@ -19,7 +20,7 @@ def _longitudinal(params: VehicleParams, speed: float, heave: bool):
     inertia = params.inertia()
     if heave:
         a_full, b_full = linearize(params, speed=speed)
-        idx = [2, 3, 7, 8]  # z, theta, w, q: decoupled from the other states at the cruise point
+        idx = [STATE.z, STATE.theta, STATE.w, STATE.q]  # decoupled from the other states at the cruise point
         a = a_full[np.ix_(idx, idx)]
         b = b_full[idx, 1]
         n = 4

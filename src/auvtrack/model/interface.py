@@ -1,0 +1,120 @@
+"""What a vehicle model is to auvtrack: names, packing, one compiled right-hand side, and Fossen's terms.
+
+A :class:`VehicleModel` bundles, for one model, the state layout (names and units), the inputs the autopilot
+commands, how a :class:`~auvtrack.model.params.VehicleParams` packs into the parameter row its compiled
+functions read, and those functions: ``rhs`` (d(state)/dt), the terms M, C(nu) nu, D(nu) nu, g(eta) and
+J(eta) nu it is composed of, ``input_for_acceleration`` (the inverse used by DFFL) and ``outputs`` (the
+autopilot's 10-entry view ``(x, y, z, theta, psi, u, v, w, q, r)``, zeros for what the model does not have).
+
+The closed-loop kernel runs any registered model (:mod:`auvtrack.model.registry` dispatches on
+:attr:`VehicleModel.code`); linearisation (:meth:`VehicleModel.jacobians`, forward-mode dual numbers through the
+same ``rhs``), trim and the certificate's channel plants are derived from it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from auvtrack.layout import fields
+from auvtrack.model.autodiff import as_python, jacobian_of, seed
+
+INPUT_NAMES = ("tau_u", "tau_q", "tau_r")
+INPUT_UNITS = ("N", "N m", "N m")
+N_INPUTS = 3
+
+
+@dataclass(frozen=True, eq=False)
+class VehicleModel:
+    """A vehicle model: its layout, parameter packing and compiled functions (see the module docstring)."""
+
+    name: str
+    code: int
+    state: Any  # layout of the state vector (auvtrack.layout)
+    dof_start: int  # state[dof_start:] are the body velocities nu
+    module: Any  # the module holding the compiled functions rhs, kinematics, coriolis, damping, restoring, mass
+    pack: Callable[[Any], np.ndarray]
+    description: str = ""
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state entries, in order."""
+        return tuple(f.name for f in fields(self.state))
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """Units of the state entries."""
+        return tuple(f.unit for f in fields(self.state))
+
+    @property
+    def n_states(self) -> int:
+        """Length of the state vector."""
+        return len(self.state)
+
+    def rhs_python(self, state, tau, p) -> list:
+        """The compiled ``rhs`` run as Python (accepts :class:`~auvtrack.model.autodiff.Dual` numbers).
+
+        Parameters
+        ----------
+        state : sequence, length n_states
+            State in SI units and radians.
+        tau : sequence, length 3
+            ``[tau_u, tau_q, tau_r]`` [N, N m, N m].
+        p : ndarray, shape (N_PARAMS,)
+            Packed parameters.
+        """
+        out = [0.0] * self.n_states
+        as_python(self.module.rhs)(list(state), tau[0], tau[1], tau[2], p, out)
+        return out
+
+    def jacobians(self, p: np.ndarray, state, tau=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        """A = d rhs / d state and B = d rhs / d tau at an operating point, exact (dual numbers through ``rhs``).
+
+        Parameters
+        ----------
+        p : ndarray, shape (N_PARAMS,)
+            Packed parameters.
+        state : array_like, shape (n_states,)
+            Operating point, SI units and radians.
+        tau : array_like, shape (3,)
+            Inputs at the operating point [N, N m, N m].
+        """
+        x = np.asarray(state, dtype=float)
+        variables = seed(np.concatenate([x, np.asarray(tau, dtype=float)]))
+        jac = jacobian_of(self.rhs_python(variables[: self.n_states], variables[self.n_states :], p))
+        return jac[:, : self.n_states], jac[:, self.n_states :]
+
+    def mass_matrix(self, p: np.ndarray) -> np.ndarray:
+        """M over the degrees of freedom (diagonal for the models so far) [kg, kg m^2].
+
+        Parameters
+        ----------
+        p : ndarray, shape (N_PARAMS,)
+            Packed parameters.
+        """
+        return np.diag(np.array(as_python(self.module.mass)(p), dtype=float))
+
+    def terms(self, p: np.ndarray, state) -> dict[str, np.ndarray]:
+        """Fossen's terms at ``state``: J(eta) nu, C(nu) nu, D(nu) nu and g(eta), by name.
+
+        The keys are ``kinematics``, ``coriolis``, ``damping`` and ``restoring``.
+
+        Parameters
+        ----------
+        p : ndarray, shape (N_PARAMS,)
+            Packed parameters.
+        state : array_like, shape (n_states,)
+            State, SI units and radians.
+        """
+        s = np.asarray(state, dtype=float)
+        n_dof = self.n_states - self.dof_start
+        restoring = getattr(self.module, "restoring", None)
+        return {
+            "kinematics": np.array(as_python(self.module.kinematics)(s), dtype=float),
+            "coriolis": np.array(as_python(self.module.coriolis)(s, p), dtype=float),
+            "damping": np.array(as_python(self.module.damping)(s, p), dtype=float),
+            "restoring": np.zeros(n_dof) if restoring is None else np.array(as_python(restoring)(s, p), dtype=float),
+        }

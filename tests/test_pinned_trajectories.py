@@ -1,0 +1,26 @@
+"""Shipped runs reproduce the trajectories recorded before the kernel redesign (issue 10: named layouts, the
+vehicle-model interface). On the machine that recorded them they are bit-identical (checked when the redesign
+landed); the tolerance here only allows another CPU or libm to round sin/cos differently in the last bit.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvtrack.scenarios import load_scenario, scenario_runs
+from auvtrack.sim.runner import pack_runs, run_packed
+
+PINNED = json.loads((Path(__file__).parent / "data" / "pinned_trajectories.json").read_text())
+
+
+@pytest.mark.parametrize("case", PINNED["cases"], ids=lambda c: f"{c['scenario']}-{c['controller']}")
+def test_shipped_run_reproduces_the_pinned_trajectory(case):
+    sc = load_scenario(case["scenario"])
+    spec = scenario_runs(sc, [case["controller"]], check_stability=False)[0]
+    _, states, _, acc, _ = run_packed(pack_runs([spec]), sc.simulation, record=True)
+    np.testing.assert_allclose(states[0][case["rows"]], np.array(case["states"]), rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(acc[0], np.array(case["accumulators"]), rtol=1e-10, atol=1e-9)
