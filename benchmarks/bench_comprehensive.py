@@ -19,6 +19,7 @@ from auvtrack.model.paper5dof import STATE
 from benchmarks.timing import best_time
 
 SINGLE_DURATION = 1000.0  # s: 20,000 samples
+SHARED = ("bank", "refs", "model")  # pack_runs entries shared by a whole batch (not one row per run)
 BATCH_DURATIONS = {1_000: 30.0, 100_000: 30.0}  # the same run length, so the batches differ only in size
 
 
@@ -26,7 +27,7 @@ def replicate(arrays: dict, n: int, seed: int = 0) -> dict:
     """``pack_runs`` arrays of one run repeated ``n`` times, initial y perturbed by U(-1, 1) m (row 0 kept)."""
     out = {}
     for k, v in arrays.items():
-        if k in ("bank", "refs"):
+        if k in SHARED:
             out[k] = v
         else:
             out[k] = np.ascontiguousarray(np.repeat(v, n, axis=0))
@@ -70,7 +71,7 @@ def run(quick: bool = False) -> dict:
         rates[str(n)] = n * sc.simulation.n_steps / dt
         # C on one core: a 1,000 slice of the batch is enough for its (size-independent) rate
         m = min(n, 1_000)
-        sub = {k: (v if k in ("bank", "refs") else v[:m]) for k, v in arrays.items()}
+        sub = {k: (v if k in SHARED else v[:m]) for k, v in arrays.items()}
         dt_c = best_time(lambda sub=sub, sim=sc.simulation: run_c(sub, sim), repeats)
         c_rates[str(n)] = m * sc.simulation.n_steps / dt_c
         durations[str(n)] = dur

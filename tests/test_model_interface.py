@@ -114,12 +114,12 @@ def test_dffl_inverse_gives_the_requested_acceleration(k, row):
 
 def _horizontal_runs(scenario):
     """The same run with the 5-DOF and the 3-DOF model: depth and pitch loops off, in the horizontal plane."""
-    from auvtrack.control.spec import LoopSpec
+    from auvtrack.control.spec import OffSpec
     from auvtrack.scenarios import load_scenario, scenario_runs
 
     sc = load_scenario(scenario, {"simulation.duration": 60.0})
     spec = scenario_runs(sc, ["PID"], check_stability=False)[0]
-    autopilot = spec.autopilot.model_copy(update={"depth": LoopSpec(type="off"), "pitch": LoopSpec(type="off")})
+    autopilot = spec.autopilot.model_copy(update={"depth": OffSpec(), "pitch": OffSpec()})
     five = dataclasses.replace(spec, autopilot=autopilot, start="cold")
     keep = [PAPER_5DOF.state_names.index(n) for n in HORIZONTAL_3DOF.state_names]
     three = dataclasses.replace(five, vehicle_model=HORIZONTAL_3DOF, x0=np.asarray(five.x0)[keep])
@@ -165,3 +165,18 @@ def test_three_dof_linearisation_is_the_horizontal_block_of_the_five_dof_one():
 def test_unknown_vehicle_model_is_named():
     with pytest.raises(ConfigError, match=r"vehicle\.model"):
         vehicle_model("remus")
+
+
+@pytest.mark.parametrize("speed", [0.0, 1.5, -0.8])
+def test_channel_plants_of_the_certificate_come_from_the_terms(speed):
+    """m, d, k of the surge, pitch and yaw channels at cruise: the hand values of paper-notes section 1."""
+    params = paper_auv()
+    state = np.zeros(10)
+    state[5] = speed
+    inertia = params.inertia()
+    surge = PAPER_5DOF.channel_plant(params.pack(), state, 0)
+    pitch = PAPER_5DOF.channel_plant(params.pack(), state, 1)
+    yaw = PAPER_5DOF.channel_plant(params.pack(), state, 2)
+    assert surge == pytest.approx({"m": inertia["m11"], "d": -params.X_u - 2 * params.X_uu * abs(speed), "k": 0.0})
+    assert pitch == pytest.approx({"m": inertia["m55"], "d": -params.M_q, "k": params.restoring})
+    assert yaw == pytest.approx({"m": inertia["m66"], "d": -params.N_r, "k": 0.0})

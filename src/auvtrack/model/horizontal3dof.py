@@ -30,6 +30,8 @@ STATE = layout(
 )
 N_STATES = 6
 DOF_START = 3  # nu = state[3:]
+INPUT_ROWS = (STATE.u, STATE.u, STATE.r)  # tau_q has no degree of freedom here (its row is never used)
+INPUT_POSITIONS = (STATE.x, STATE.x, STATE.psi)
 
 
 @njit(cache=True, inline="always")

@@ -87,6 +87,37 @@ class VehicleModel:
         jac = jacobian_of(self.rhs_python(variables[: self.n_states], variables[self.n_states :], p))
         return jac[:, : self.n_states], jac[:, self.n_states :]
 
+    def channel_plant(self, p: np.ndarray, state, k: int) -> dict[str, float]:
+        """The second-order plant ``m y'' + d y' + c y = tau_k`` of input ``k`` about ``state``, from the terms.
+
+        ``m`` is M's entry of the degree of freedom input k drives, ``d`` the slope of C(nu) nu + D(nu) nu in
+        its velocity and ``c`` the slope of g(eta) in the position that velocity integrates (dual numbers through
+        the model's own terms, so it is exact to rounding).
+
+        Parameters
+        ----------
+        p : ndarray, shape (N_PARAMS,)
+            Packed parameters.
+        state : array_like, shape (n_states,)
+            Operating point, SI units and radians.
+        k : int
+            Input index (0 tau_u, 1 tau_q, 2 tau_r).
+
+        Returns
+        -------
+        dict
+            ``m`` [kg or kg m^2], ``d`` [N s/m or N m s/rad], ``k`` [N/m or N m/rad] (0 without restoring).
+        """
+        row, position = self.module.INPUT_ROWS[k], self.module.INPUT_POSITIONS[k]
+        x = seed(np.asarray(state, dtype=float))
+        dof = row - self.dof_start
+        flow = as_python(self.module.coriolis)(x, p)[dof] + as_python(self.module.damping)(x, p)[dof]
+        restoring = getattr(self.module, "restoring", None)
+        g = as_python(restoring)(x, p)[dof] if restoring is not None else 0.0
+        m = as_python(self.module.mass)(p)[dof]
+        slope = jacobian_of([flow, g])
+        return {"m": float(m), "d": float(slope[0, row]), "k": float(slope[1, position])}
+
     def mass_matrix(self, p: np.ndarray) -> np.ndarray:
         """M over the degrees of freedom (diagonal for the models so far) [kg, kg m^2].
 

@@ -10,7 +10,9 @@ from matplotlib.figure import Figure
 
 from auvtrack.control.stability import pid_loop_is_stable
 from auvtrack.errors import ConfigError
+from auvtrack.model.paper5dof import STATE
 from auvtrack.model.params import VehicleParams
+from auvtrack.model.registry import PAPER_5DOF
 
 
 def _axes(ax):
@@ -46,8 +48,10 @@ def surge_time_constant(params: VehicleParams, kp, kd, *, speed: float = 0.0) ->
     ndarray
         ``tau_d`` [s]; NaN where ``d11 + Kp <= 0`` (no decaying first-order response).
     """
-    m11 = params.inertia()["m11"]
-    d11 = -params.X_u - 2.0 * params.X_uu * abs(float(speed))
+    state = np.zeros(PAPER_5DOF.n_states)
+    state[STATE.u] = float(speed)
+    surge = PAPER_5DOF.channel_plant(params.pack(), state, 0)  # m11 and d11 = -X_u - 2 X_u|u| |U0|
+    m11, d11 = surge["m"], surge["d"]
     kp, kd = np.broadcast_arrays(np.asarray(kp, dtype=float), np.asarray(kd, dtype=float))
     den = d11 + kp
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -261,7 +261,7 @@ def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, 
 @njit(cache=True, _nrt=False)
 def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc, work,
                    cs, fz, gs):  # fmt: skip
-    """The loop of :func:`simulate_one` on preallocated state ``s``, scratch ``work`` (8, >= n_states), ``cs``, ``gs``."""
+    """The loop of :func:`simulate_one` on preallocated ``s``, scratch ``work`` (8, >= n_states), ``cs`` and ``gs``."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     act = work[5, 0:3]
     achievable = work[6, 0:3]

@@ -11,8 +11,12 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from auvtrack.errors import ConfigError
+from auvtrack.model.paper5dof import STATE
 from auvtrack.model.params import VehicleParams
+from auvtrack.model.registry import PAPER_5DOF
 
 __all__ = ["CHANNELS"]
 
@@ -53,9 +57,7 @@ def _gains3(gains: Any, name: str) -> tuple[float, float, float]:
 
 
 def _plant_raw(channel: str, params: VehicleParams, speed: float) -> dict[str, float]:
-    inertia = params.inertia()
-    if channel == "surge":
-        return {"m": inertia["m11"], "d": -params.X_u - 2.0 * params.X_uu * abs(speed), "k": 0.0}
-    if channel == "pitch":
-        return {"m": inertia["m55"], "d": -params.M_q, "k": params.restoring}
-    return {"m": inertia["m66"], "d": -params.N_r, "k": 0.0}
+    """m, d, k of a channel at straight, level cruise at ``speed``, derived from the vehicle model's terms."""
+    state = np.zeros(PAPER_5DOF.n_states)
+    state[STATE.u] = speed
+    return PAPER_5DOF.channel_plant(params.pack(), state, {"surge": 0, "pitch": 1, "yaw": 2}[channel])

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from auvtrack.control.stability._common import _check_tf, _finite, _gains3
+from auvtrack.control.stability._common import _check_tf, _finite, _gains3, _plant_raw
 from auvtrack.errors import ConfigError
 from auvtrack.model.linearize import linearize
 from auvtrack.model.paper5dof import STATE
@@ -17,7 +17,6 @@ __all__ = ["depth_cascade_is_stable", "depth_cascade_matrix", "depth_cascade_pol
 
 def _longitudinal(params: VehicleParams, speed: float, heave: bool):
     """Plant from tau_q: (A, b, row selecting z, row selecting theta)."""
-    inertia = params.inertia()
     if heave:
         a_full, b_full = linearize(params, speed=speed)
         idx = [STATE.z, STATE.theta, STATE.w, STATE.q]  # decoupled from the other states at the cruise point
@@ -25,7 +24,8 @@ def _longitudinal(params: VehicleParams, speed: float, heave: bool):
         b = b_full[idx, 1]
         n = 4
     else:
-        m55, d55, k = inertia["m55"], -params.M_q, params.restoring
+        plant = _plant_raw("pitch", params, speed)
+        m55, d55, k = plant["m"], plant["d"], plant["k"]
         a = np.array([[0.0, -speed, 0.0], [0.0, 0.0, 1.0], [0.0, -k / m55, -d55 / m55]])
         b = np.array([0.0, 0.0, 1.0 / m55])
         n = 3
