@@ -5,7 +5,7 @@ import pytest
 
 from auvtrack.control.bank import default_bank
 from auvtrack.control.laws import CS, N_CS, loop_command, loop_update
-from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
+from auvtrack.control.spec import Autopilot, FAPIDSpec, FLCSpec, GainBounds
 from auvtrack.fuzzy import standard_flc, table1
 from auvtrack.model import ActuatorConfig
 
@@ -44,8 +44,8 @@ def _drive(spec, loop, e):
 
 @pytest.mark.parametrize("path", ["exact", "table"])
 def test_fapid_gains_follow_table1_and_stay_in_the_box(path):
-    spec = LoopSpec(
-        type="FAPID", kp=100, ki=20, kd=0, ke=2.0, kec=1.5, dkp=80, dki=30, dkd=40, fuzzy_path=path,
+    spec = FAPIDSpec(
+        kp=100, ki=20, kd=0, ke=2.0, kec=1.5, dkp=80, dki=30, dkd=40, fuzzy_path=path,
         derivative_filter=TF, gain_bounds=GainBounds(kp=(30.0, 150.0), ki=(5.0, 45.0), kd=(0.0, 30.0)),
     )  # fmt: skip
     dkp, dki, dkd = table1()
@@ -65,7 +65,7 @@ def test_fapid_gains_follow_table1_and_stay_in_the_box(path):
 
 
 def test_flc_command_is_the_scaled_mamdani_output():
-    spec = LoopSpec(type="FLC", ke=1.2, kec=0.7, ku=800.0, flc_mode="absolute", derivative_filter=TF)
+    spec = FLCSpec(ke=1.2, kec=0.7, ku=800.0, flc_mode="absolute", derivative_filter=TF)
     flc = standard_flc()
     e = 0.5 * _errors(seed=5)
     ec = _filtered_rate(e)
@@ -79,7 +79,7 @@ def test_flc_command_is_the_scaled_mamdani_output():
 
 
 def test_incremental_flc_integrates_its_output():
-    spec = LoopSpec(type="FLC", ke=1.0, kec=1.0, ku=300.0, flc_mode="incremental", derivative_filter=TF)
+    spec = FLCSpec(ke=1.0, kec=1.0, ku=300.0, flc_mode="incremental", derivative_filter=TF)
     flc = standard_flc()
     e = 0.3 * _errors(seed=9)
     ec = _filtered_rate(e)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from auvtrack.control.spec import LOOPS, GainBounds, LoopSpec
+from auvtrack.control.spec import LOOPS, FAPIDSpec, GainBounds, PIDSpec
 from auvtrack.errors import ConfigError
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.sim.runner import run_batch_specs
@@ -50,8 +50,7 @@ def fapid_spec(draw, loop: str):
     scale = max(kp, 1.0)
     dk = {g: draw(st.floats(0.0, 5.0 * scale)) for g in GAINS}
     gb = {g: draw(bounds(k, dk[g])) for g, k in zip(GAINS, (kp, ki, kd), strict=True)}
-    return LoopSpec(
-        type="FAPID",
+    return FAPIDSpec(
         kp=kp,
         ki=ki,
         kd=kd,
@@ -84,21 +83,19 @@ def test_scheduled_gains_never_leave_the_reachable_box(short_case, specs):
 
 
 def test_reachable_box_hand_values():
-    spec = LoopSpec(type="FAPID", kp=2.0, ki=0.1, kd=1.0, dkp=5.0, dki=0.05, dkd=0.5, gain_bounds={"kp": (0.2, 4.0)})
+    spec = FAPIDSpec(kp=2.0, ki=0.1, kd=1.0, dkp=5.0, dki=0.05, dkd=0.5, gain_bounds={"kp": (0.2, 4.0)})
     box = spec.reachable_box()
     assert box.kp == (0.2, 4.0)  # K0 - dK = -3 is cut at 0.2; K0 + dK = 7 at 4
     assert box.ki == pytest.approx((0.05, 0.15))
     assert box.kd == (0.5, 1.5)
-    pid = LoopSpec(type="PID", kp=3.0, ki=2.0, kd=1.0, dkp=10.0)
+    pid = PIDSpec(kp=3.0, ki=2.0, kd=1.0)
     assert pid.reachable_box().kp == (3.0, 3.0)  # a fixed PID is a point
 
 
 def test_projection_bound_is_reached_when_the_fuzzy_layer_pushes_past_it(short_case):
     """A tight projection bound is hit (the clamp is active), so the property above is not satisfied vacuously."""
     sc, base = short_case
-    spec = LoopSpec(
-        type="FAPID", kp=100.0, ki=20.0, kd=0.0, ke=1.0, kec=2.0, dkp=200.0, gain_bounds={"kp": (50.0, 120.0)}
-    )
+    spec = FAPIDSpec(kp=100.0, ki=20.0, kd=0.0, ke=1.0, kec=2.0, dkp=200.0, gain_bounds={"kp": (50.0, 120.0)})
     # a cold start (zero thrust at 1.5 m/s) gives the speed loop a large error for the fuzzy layer to act on
     run = replace(base, autopilot=base.autopilot.model_copy(update={"speed": spec}), start="cold")
     (r,) = run_batch_specs([run], sc.simulation)
@@ -115,4 +112,4 @@ def test_inverted_gain_bounds_are_rejected():
 
 def test_gain_bounds_disjoint_from_the_schedule_are_rejected():
     with pytest.raises(ConfigError):
-        LoopSpec(type="FAPID", kp=100.0, dkp=10.0, gain_bounds={"kp": (200.0, 300.0)})
+        FAPIDSpec(kp=100.0, dkp=10.0, gain_bounds={"kp": (200.0, 300.0)})

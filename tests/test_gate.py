@@ -12,7 +12,7 @@ import pytest
 from auvtrack.control.bank import default_bank
 from auvtrack.control.gate import discrete_closed_loop, flc_linearisation, flc_slope_box, gate, loop_margins
 from auvtrack.control.laws import CP, N_CS, loop_command
-from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
+from auvtrack.control.spec import Autopilot, DFFLSpec, FAPIDSpec, FLCSpec, GainBounds, PIDSpec
 from auvtrack.fuzzy.compiled import fuzzy_eval
 from auvtrack.model import ActuatorConfig, paper_auv
 from auvtrack.scenarios.schema import Simulation
@@ -21,10 +21,10 @@ from auvtrack.sim.runner import RunSpec, run_batch_specs
 
 U0 = 1.5
 DEG = 57.29578  # the per-degree reading of the paper's inner gains
-PAPER_SPEED = LoopSpec(type="PID", kp=100.0, ki=20.0, kd=0.0)
-PAPER_OUTER = LoopSpec(type="PID", kp=2.0, ki=0.1, kd=1.0)
-RADIAN_INNER = LoopSpec(type="PID", kp=200.0, ki=1.0, kd=100.0)
-DEGREE_INNER = LoopSpec(type="PID", kp=200.0 * DEG, ki=1.0 * DEG, kd=100.0 * DEG)
+PAPER_SPEED = PIDSpec(kp=100.0, ki=20.0, kd=0.0)
+PAPER_OUTER = PIDSpec(kp=2.0, ki=0.1, kd=1.0)
+RADIAN_INNER = PIDSpec(kp=200.0, ki=1.0, kd=100.0)
+DEGREE_INNER = PIDSpec(kp=200.0 * DEG, ki=1.0 * DEG, kd=100.0 * DEG)
 # the kernel starts in trim (integrators and actuators at the trim command) if it supports it
 TRIM_START = "start" in {f.name for f in dataclasses.fields(RunSpec)}
 
@@ -109,7 +109,7 @@ def _compare_with_control(control, cl, loop, loop_sys, ts):
 def test_surge_loop_matches_python_control(plant):
     control = pytest.importorskip("control")
     ts, kp, ki, kd, tf, lag = 0.05, 100.0, 20.0, 40.0, 0.1, 0.3
-    ap = Autopilot(speed=LoopSpec(type="PID", kp=kp, ki=ki, kd=kd, derivative_filter=tf))
+    ap = Autopilot(speed=PIDSpec(kp=kp, ki=ki, kd=kd, derivative_filter=tf))
     cl = discrete_closed_loop(ap, plant, ActuatorConfig(tau_u_lag=lag), sample_time=ts, speed=U0)
     m11 = plant.m - plant.X_udot
     d11 = -plant.X_u - 2.0 * plant.X_uu * U0  # derivative of (a + b|u|) u at U0
@@ -123,7 +123,7 @@ def test_surge_loop_matches_python_control(plant):
 def test_yaw_loop_with_sway_coupling_matches_python_control(plant, lag):
     control = pytest.importorskip("control")
     ts, kp, ki, kd, tf = 0.05, 400.0, 20.0, 300.0, 0.1
-    ap = Autopilot(heading=LoopSpec(type="PID", kp=kp, ki=ki, kd=kd, derivative_filter=tf))
+    ap = Autopilot(heading=PIDSpec(kp=kp, ki=ki, kd=kd, derivative_filter=tf))
     cl = discrete_closed_loop(ap, plant, ActuatorConfig(tau_r_lag=lag), sample_time=ts, speed=U0)
     assert cl.dropped_states == ("z", "theta", "u", "w", "q")
     m11, m22, m66 = plant.m - plant.X_udot, plant.m - plant.Y_vdot, plant.I_z - plant.N_rdot
@@ -184,7 +184,7 @@ def test_dominant_eigenvalue_matches_the_rate_measured_in_the_kernel(plant):
 def test_paper_heading_pid_mode_matches_the_kernel(plant):
     """The paper's yaw PID with the sway coupling: a lightly damped pair, measured in the kernel."""
     ts = 0.05
-    ap = Autopilot(speed=LoopSpec(type="DFFL", k1=1.5), heading=LoopSpec(type="PID", kp=100.0, ki=20.0, kd=100.0))
+    ap = Autopilot(speed=DFFLSpec(k1=1.5), heading=PIDSpec(kp=100.0, ki=20.0, kd=100.0))
     report = gate(ap, plant, ActuatorConfig(), sample_time=ts, speed=U0)
     assert report.stable
     res = _kernel(ap, plant, ActuatorConfig(), ts, _x0(psi=1e-5), 60.0)
@@ -200,28 +200,28 @@ def test_paper_heading_pid_mode_matches_the_kernel(plant):
 FAMILIES = {
     "PID, D on measurement, lags": (
         Autopilot(
-            speed=LoopSpec(type="PID", kp=100, ki=20, kd=10),
-            depth=LoopSpec(type="PID", kp=0.5, ki=0.01, kd=0.5, derivative_on="measurement"),
-            pitch=LoopSpec(type="PID", kp=2000, ki=100, kd=800, derivative_on="measurement"),
-            heading=LoopSpec(type="PID", kp=400, ki=20, kd=300),
+            speed=PIDSpec(kp=100, ki=20, kd=10),
+            depth=PIDSpec(kp=0.5, ki=0.01, kd=0.5, derivative_on="measurement"),
+            pitch=PIDSpec(kp=2000, ki=100, kd=800, derivative_on="measurement"),
+            heading=PIDSpec(kp=400, ki=20, kd=300),
         ),
         ActuatorConfig(tau_u_lag=0.3, plane_lag=0.1, tau_r_lag=0.2),
     ),
     "FLC absolute and incremental": (
         Autopilot(
-            speed=LoopSpec(type="FLC", ku=200, ke=2, kec=1, flc_mode="incremental"),
-            depth=LoopSpec(type="FLC", ku=0.3, ke=1, kec=1, flc_mode="absolute"),
-            pitch=LoopSpec(type="PID", kp=2000, ki=100, kd=800),
-            heading=LoopSpec(type="FLC", ku=800, ke=3, kec=3, flc_mode="absolute"),
+            speed=FLCSpec(ku=200, ke=2, kec=1, flc_mode="incremental"),
+            depth=FLCSpec(ku=0.3, ke=1, kec=1, flc_mode="absolute"),
+            pitch=PIDSpec(kp=2000, ki=100, kd=800),
+            heading=FLCSpec(ku=800, ke=3, kec=3, flc_mode="absolute"),
         ),
         ActuatorConfig(plane_lag=0.05),
     ),
     "DFFL": (
         Autopilot(
-            speed=LoopSpec(type="DFFL", k1=1.5),
-            depth=LoopSpec(type="PID", kp=0.5, ki=0.01, kd=0.5),
-            pitch=LoopSpec(type="DFFL", k1=4, k2=4),
-            heading=LoopSpec(type="DFFL", k1=4, k2=4),
+            speed=DFFLSpec(k1=1.5),
+            depth=PIDSpec(kp=0.5, ki=0.01, kd=0.5),
+            pitch=DFFLSpec(k1=4, k2=4),
+            heading=DFFLSpec(k1=4, k2=4),
         ),
         ActuatorConfig(plane_lag=0.1),
     ),
@@ -245,7 +245,7 @@ def test_linear_closed_loop_reproduces_a_small_signal_kernel_run(plant, family):
 # ----------------------------------------------------------------------------------------------------- 3. FLC
 def _flc_row(**kw):
     bank, edges = default_bank()
-    ap = Autopilot(heading=LoopSpec(type="FLC", **kw))
+    ap = Autopilot(heading=FLCSpec(**kw))
     return ap.pack(ActuatorConfig(), edges)[3].copy(), bank
 
 
@@ -280,7 +280,7 @@ def test_flc_local_law_equals_the_kernel_command_for_small_inputs(ke, kec, ku, m
         assert u == pytest.approx(expected, rel=1e-3)
     # and the gate uses exactly these equivalent gains
     cl = discrete_closed_loop(
-        Autopilot(heading=LoopSpec(type="FLC", ke=ke, kec=kec, ku=ku, flc_mode=mode)),
+        Autopilot(heading=FLCSpec(ke=ke, kec=kec, ku=ku, flc_mode=mode)),
         paper_auv(),
         ActuatorConfig(),
         sample_time=ts,
@@ -305,9 +305,7 @@ def test_flc_slope_box_contains_every_equivalent_gain(path):
 
 
 def test_gate_reports_flc_evidence(plant):
-    ap = Autopilot(
-        speed=LoopSpec(type="DFFL", k1=1.5), heading=LoopSpec(type="FLC", ku=800, ke=3, kec=3, flc_mode="absolute")
-    )
+    ap = Autopilot(speed=DFFLSpec(k1=1.5), heading=FLCSpec(ku=800, ke=3, kec=3, flc_mode="absolute"))
     report = gate(ap, plant, ActuatorConfig(), sample_time=0.05, speed=U0)
     ev = report.flc_evidence["heading"]
     assert len(ev.vertex_radii) == 4
@@ -321,10 +319,8 @@ def test_gate_reports_flc_evidence(plant):
 # --------------------------------------------------------------------------------------------------- 4. FAPID
 def test_fapid_worst_vertex_is_no_better_than_the_centre(plant):
     ts = 0.01
-    centre = Autopilot(speed=LoopSpec(type="DFFL", k1=1.5), depth=PAPER_OUTER, pitch=DEGREE_INNER)
-    boxed = centre.model_copy(
-        update={"depth": LoopSpec(type="FAPID", kp=2.0, ki=0.1, kd=1.0, dkp=1.0, dki=0.05, dkd=0.5)}
-    )
+    centre = Autopilot(speed=DFFLSpec(k1=1.5), depth=PAPER_OUTER, pitch=DEGREE_INNER)
+    boxed = centre.model_copy(update={"depth": FAPIDSpec(kp=2.0, ki=0.1, kd=1.0, dkp=1.0, dki=0.05, dkd=0.5)})
     at_centre = gate(centre, plant, ActuatorConfig(), sample_time=ts, speed=U0)
     over_box = gate(boxed, plant, ActuatorConfig(), sample_time=ts, speed=U0)
     assert over_box.n_vertices == 8 and at_centre.n_vertices == 1
@@ -340,28 +336,28 @@ def test_fapid_box_with_one_unstable_vertex_fails(plant):
     act = ActuatorConfig(tau_r_lag=0.2)
     ts = 0.05
     k0, dk = (700.0, 35.0, 550.0), (300.0, 15.0, 250.0)
-    centre = gate(Autopilot(heading=LoopSpec(type="PID", kp=k0[0], ki=k0[1], kd=k0[2])), plant, act,
+    centre = gate(Autopilot(heading=PIDSpec(kp=k0[0], ki=k0[1], kd=k0[2])), plant, act,
                   sample_time=ts, speed=U0)  # fmt: skip
     assert centre.stable
     # the upper corner alone is unstable
-    corner = discrete_closed_loop(Autopilot(heading=LoopSpec(type="PID", kp=1000, ki=50, kd=800)), plant, act,
+    corner = discrete_closed_loop(Autopilot(heading=PIDSpec(kp=1000, ki=50, kd=800)), plant, act,
                                   sample_time=ts, speed=U0)  # fmt: skip
     assert corner.spectral_radius > 1
-    spec = LoopSpec(type="FAPID", kp=k0[0], ki=k0[1], kd=k0[2], dkp=dk[0], dki=dk[1], dkd=dk[2])
+    spec = FAPIDSpec(kp=k0[0], ki=k0[1], kd=k0[2], dkp=dk[0], dki=dk[1], dkd=dk[2])
     report = gate(Autopilot(heading=spec), plant, act, sample_time=ts, speed=U0)
     assert not report.stable and not report.passed
     assert report.worst_vertex["heading"] == (1000.0, 50.0, 800.0)
     assert report.spectral_radius == pytest.approx(corner.spectral_radius, rel=1e-12)
     # shrinking the box with gain bounds that exclude the unstable corner makes it pass the stability test
     bounds = GainBounds(kp=(0.0, 800.0), ki=(0.0, 40.0), kd=(0.0, 600.0))
-    safe = LoopSpec(type="FAPID", kp=k0[0], ki=k0[1], kd=k0[2], dkp=dk[0], dki=dk[1], dkd=dk[2], gain_bounds=bounds)
+    safe = FAPIDSpec(kp=k0[0], ki=k0[1], kd=k0[2], dkp=dk[0], dki=dk[1], dkd=dk[2], gain_bounds=bounds)
     assert gate(Autopilot(heading=safe), plant, act, sample_time=ts, speed=U0).stable
 
 
 # ------------------------------------------------------------------------------------------------ 5. physics
 @pytest.mark.parametrize(("loop", "field", "spec"), [
-    ("heading", "tau_r_lag", LoopSpec(type="PID", kp=400, ki=20, kd=300)),
-    ("pitch", "plane_lag", LoopSpec(type="PID", kp=1000, ki=200, kd=300)),
+    ("heading", "tau_r_lag", PIDSpec(kp=400, ki=20, kd=300)),
+    ("pitch", "plane_lag", PIDSpec(kp=1000, ki=200, kd=300)),
 ])  # fmt: skip
 def test_actuator_lag_reduces_the_phase_margin(plant, loop, field, spec):
     pms = []

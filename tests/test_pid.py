@@ -21,7 +21,7 @@ import pytest
 
 import auvtrack
 from auvtrack.control.laws import N_CS, loop_command, loop_update
-from auvtrack.control.spec import Autopilot, LoopSpec
+from auvtrack.control.spec import Autopilot, PIDSpec
 from auvtrack.fuzzy.compiled import empty_bank
 from auvtrack.model.actuators import ActuatorConfig
 
@@ -29,7 +29,7 @@ BANK = empty_bank()
 
 
 def pid_row(**kw):
-    return Autopilot(speed=LoopSpec(type="PID", **kw)).pack(ActuatorConfig(), {})[0]
+    return Autopilot(speed=PIDSpec(**kw)).pack(ActuatorConfig(), {})[0]
 
 
 def run_loop(cp, m, d, ts, ref, limit=math.inf):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from auvtrack.control.spec import LoopSpec
+from auvtrack.control.spec import OffSpec
 from auvtrack.errors import ConfigError
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario, parse_override, shipped_scenarios
 from auvtrack.scenarios.references import Path, Profile
@@ -112,7 +112,7 @@ def test_autopilot_compared_loop_takes_the_family_spec_others_the_pid_baseline()
     ap = sc.autopilot("FAPID")
     assert ap.depth == sc.controllers["FAPID"].depth and ap.depth.type == "FAPID"
     assert ap.speed == pid.speed and ap.pitch == pid.pitch  # FAPID defines speed too, but it is not compared here
-    assert ap.heading == LoopSpec(type="off")
+    assert ap.heading == OffSpec()
     flc = sc.autopilot("FLC")
     assert flc.depth.type == "FLC" and flc.speed == pid.speed
 

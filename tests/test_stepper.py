@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import auvtrack
-from auvtrack.control import LoopController, LoopSpec
+from auvtrack.control import DFFLSpec, LoopController, PIDSpec
 from auvtrack.errors import ConfigError
 from auvtrack.scenarios import load_scenario
 
@@ -29,7 +29,7 @@ def test_stepping_by_hand_reproduces_the_kernels_commands(family):
 
 
 def test_step_returns_a_new_state_and_integrates_by_hand_values():
-    ctl = LoopController.build(LoopSpec(type="PID", kp=2.0, ki=3.0, kd=0.0), "speed")
+    ctl = LoopController.build(PIDSpec(kp=2.0, ki=3.0, kd=0.0), "speed")
     s0 = ctl.init()
     u1, s1 = ctl.step(s0, 1.0, 0.0, 0.1)
     assert np.all(s0 == 0.0)  # the state given is not modified
@@ -42,6 +42,6 @@ def test_step_returns_a_new_state_and_integrates_by_hand_values():
 
 def test_dffl_and_unknown_loops_are_refused():
     with pytest.raises(ConfigError, match="DFFL"):
-        LoopController.build(LoopSpec(type="DFFL", k1=1.5), "speed")
+        LoopController.build(DFFLSpec(k1=1.5), "speed")
     with pytest.raises(ConfigError, match="loop"):
-        LoopController.build(LoopSpec(type="PID", kp=1.0), "roll")
+        LoopController.build(PIDSpec(kp=1.0), "roll")

@@ -11,7 +11,7 @@ import pytest
 
 import auvtrack
 from auvtrack import tuning
-from auvtrack.control.spec import LoopSpec
+from auvtrack.control.spec import FLCSpec, PIDSpec
 from auvtrack.scenarios.loader import load_scenario
 
 
@@ -44,7 +44,7 @@ def test_gate_refuses_what_it_must_and_admits_the_shipped_tuned_families(heading
     # the paper's heading PID is stable but far from the robustness target (Ms ~ 6)
     assert tuning.gate_violation(base, heading_case) > 0
     # Ki = 500 destabilises the yaw loop: refused, and ranked after every stable candidate (violation >= 100)
-    unstable = base.model_copy(update={"heading": LoopSpec(type="PID", kp=100.0, ki=500.0, kd=100.0)})
+    unstable = base.model_copy(update={"heading": PIDSpec(kp=100.0, ki=500.0, kd=100.0)})
     assert tuning.gate_violation(unstable, heading_case) >= 100.0 > tuning.gate_violation(base, heading_case)
     sc = load_scenario("tuning/heading")
     for family in ("PID", "FLC", "FAPID"):
@@ -67,13 +67,13 @@ def test_cost_is_normalised_error_plus_total_variation(speed_case):
 def test_saturating_or_diverging_candidates_cost_infinity(speed_case):
     # a bang-bang FLC (huge output scaling) saturates the thruster most of the time
     ap = speed_case.runs[0].autopilot
-    bang = ap.model_copy(update={"speed": LoopSpec(type="FLC", ke=50.0, kec=0.1, ku=1e7, flc_mode="incremental")})
+    bang = ap.model_copy(update={"speed": FLCSpec(ke=50.0, kec=0.1, ku=1e7, flc_mode="incremental")})
     _, cost = tuning._costs_of(speed_case, [bang])
     assert np.all(np.isinf(cost))
 
 
 def test_candidate_spec_maps_the_unit_cube():
-    base = LoopSpec(type="PID", kp=100.0, ki=20.0, kd=0.0)
+    base = PIDSpec(kp=100.0, ki=20.0, kd=0.0)
     dims = tuning.search_space("FAPID", "speed", base)
     assert [d.name for d in dims] == ["ke", "kec", "frac_kp", "frac_ki", "frac_kd"]
     lo = tuning.candidate_spec("FAPID", "speed", base, dims, np.zeros(5))

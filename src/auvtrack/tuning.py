@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from auvtrack.comparison import draw_scenarios
-from auvtrack.control.spec import Autopilot, GainBounds, LoopSpec
+from auvtrack.control.spec import Autopilot, FAPIDSpec, FLCSpec, GainBounds, LoopSpec
 from auvtrack.experiments import STEP_CHANNEL, run_step_metrics
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
@@ -148,13 +148,13 @@ def candidate_spec(family: str, loop: str, base: LoopSpec, dims: Sequence[Dim], 
     if family == "PID":
         return base.model_copy(update=v)
     if family == "FLC":
-        return LoopSpec(type="FLC", ke=v["ke"], kec=v["kec"], ku=v["ku"], flc_mode=FLC_MODE[loop])
+        return FLCSpec(ke=v["ke"], kec=v["kec"], ku=v["ku"], flc_mode=FLC_MODE[loop])
     kd_scale = base.kd if base.kd > 0 else base.kp
     floor = GainBounds(
         kp=(GAIN_FLOOR * base.kp, math.inf), ki=(GAIN_FLOOR * base.ki, math.inf), kd=(GAIN_FLOOR * base.kd, math.inf)
     )
-    return LoopSpec(
-        type="FAPID", kp=base.kp, ki=base.ki, kd=base.kd, ke=v["ke"], kec=v["kec"],
+    return FAPIDSpec(
+        kp=base.kp, ki=base.ki, kd=base.kd, ke=v["ke"], kec=v["kec"],
         dkp=v["frac_kp"] * base.kp, dki=v["frac_ki"] * base.ki, dkd=v["frac_kd"] * kd_scale, gain_bounds=floor,
     )  # fmt: skip
 

@@ -1,7 +1,9 @@
 """Controllers and their stability certificates.
 
-* :class:`LoopSpec` / :class:`Autopilot`: validated descriptions of PID, FAPID (fuzzy adaptive PID), FLC and DFFL
-  loops, packed for the compiled kernel (:mod:`auvtrack.control.laws`, :mod:`auvtrack.control.dffl`);
+* :data:`LoopSpec` (:class:`OffSpec`, :class:`PIDSpec`, :class:`FAPIDSpec`, :class:`FLCSpec`, :class:`DFFLSpec`,
+  told apart by ``type``) / :class:`Autopilot`: validated descriptions of the PID, FAPID (fuzzy adaptive PID), FLC
+  and DFFL loops, each packing its own row for the compiled kernel (:mod:`auvtrack.control.laws`,
+  :mod:`auvtrack.control.dffl`); :class:`GainBox` (alias ``GainBounds``): the one gain-box type;
 * :mod:`auvtrack.control.stability`: exact Routh-Hurwitz tests, gain-box vertex checks, common Lyapunov
   functions, the paper's Theorem-1 set for comparison (loaded on first use: it imports cvxpy);
 * :func:`certify_autopilot` / :func:`require_stable`: certificates of a whole autopilot; :mod:`auvtrack.control.gate`:
@@ -13,14 +15,31 @@ from __future__ import annotations
 
 from typing import Any
 
-from auvtrack.control.spec import LOOPS, Autopilot, GainBounds, LoopSpec
+from auvtrack.control.gains import GainBox
+from auvtrack.control.spec import (
+    LOOPS,
+    Autopilot,
+    DFFLSpec,
+    FAPIDSpec,
+    FLCSpec,
+    GainBounds,
+    LoopSpec,
+    OffSpec,
+    PIDSpec,
+)
 
 __all__ = [
     "LOOPS",
     "Autopilot",
+    "DFFLSpec",
+    "FAPIDSpec",
+    "FLCSpec",
     "GainBounds",
+    "GainBox",
     "LoopController",
     "LoopSpec",
+    "OffSpec",
+    "PIDSpec",
     "certify_autopilot",
     "require_stable",
     "stability",

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from auvtrack.control.spec import Autopilot, LoopSpec
+from auvtrack.control.spec import Autopilot, FAPIDSpec, LoopSpec, PIDSpec
 from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.params import VehicleParams
@@ -25,13 +25,12 @@ from auvtrack.model.params import VehicleParams
 _CHANNEL = {"speed": "surge", "pitch": "pitch", "heading": "yaw"}
 
 
-def _box(spec: LoopSpec) -> dict[str, Any]:
-    b = spec.reachable_box()
-    return {"box": {"kp": b.kp, "ki": b.ki, "kd": b.kd}}
+def _box(spec: PIDSpec | FAPIDSpec) -> dict[str, Any]:
+    return {"box": spec.reachable_box()}
 
 
 def _pid_like(spec: LoopSpec) -> bool:
-    return spec.type in ("PID", "FAPID")
+    return isinstance(spec, PIDSpec | FAPIDSpec)
 
 
 def certificate_loops(autopilot: Autopilot) -> dict[str, Any]:
@@ -122,7 +121,7 @@ def require_stable(
     if not report.stable:
         block = report.unstable_blocks[0] if report.unstable_blocks else ""
         loops = [lp for lp in BLOCK_LOOPS.get(block, ()) if getattr(autopilot, lp).type != "off"]
-        gains = {lp: (s.kp, s.ki, s.kd) for lp in loops if (s := getattr(autopilot, lp)).type in ("PID", "FAPID")}
+        gains = {lp: (s.kp, s.ki, s.kd) for lp in loops if _pid_like(s := getattr(autopilot, lp))}
         at = f" at FAPID vertex {report.worst_vertex}" if report.worst_vertex else ""
         raise ConfigError(
             f"{where}.{'/'.join(loops)}" if loops else where,

@@ -8,7 +8,7 @@ it is left to the kernel.
 
 Example::
 
-    ctl = LoopController.build(LoopSpec(type="PID", kp=100.0, ki=20.0), loop="speed")
+    ctl = LoopController.build(PIDSpec(kp=100.0, ki=20.0), loop="speed")
     state = ctl.init()
     u, state = ctl.step(state, error=0.5, measurement=1.0, sample_time=0.01)
 """
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auvtrack.control.laws import N_CS, loop_command, loop_update
-from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
+from auvtrack.control.spec import LOOPS, Autopilot, FAPIDSpec, FLCSpec, LoopSpec, PIDSpec
 from auvtrack.errors import ConfigError
 from auvtrack.model.actuators import ActuatorConfig
 
@@ -62,8 +62,8 @@ class LoopController:
 
         Parameters
         ----------
-        spec : LoopSpec
-            A PID, FAPID or FLC loop.
+        spec : PIDSpec, FAPIDSpec or FLCSpec
+            The loop's controller.
         loop : str
             Which loop (see class doc).
         actuators : ActuatorConfig, optional
@@ -79,8 +79,9 @@ class LoopController:
 
         if loop not in LOOPS:
             raise ConfigError("loop", loop, f"must be one of {', '.join(LOOPS)}")
-        if spec.type not in ("PID", "FAPID", "FLC"):
-            raise ConfigError("type", spec.type, "only PID, FAPID and FLC loops can be stepped by hand (DFFL: kernel)")
+        if not isinstance(spec, PIDSpec | FAPIDSpec | FLCSpec):
+            kind = getattr(spec, "type", spec)
+            raise ConfigError("type", kind, "only PID, FAPID and FLC loops can be stepped by hand (DFFL: kernel)")
         autopilot = Autopilot(**{loop: spec}, theta_ref_limit_deg=theta_ref_limit_deg, mf_width=mf_width)
         bank, edges = default_bank(input_width=mf_width)
         block = autopilot.pack(actuators or ActuatorConfig(), edges, {loop: trim})

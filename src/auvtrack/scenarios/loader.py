@@ -7,6 +7,11 @@ controller library with ``controllers_from = "paper/controllers"`` (the default 
 Overrides are dotted assignments applied to the raw data before validation, e.g.
 ``{"simulation.duration": 50}`` or, from the CLI, ``--set simulation.duration=50``.
 
+A loop's ``type`` can change (``--set controllers.FLC.speed.type=PID``, or a file's loop table of another type than
+its library's): the loop then keeps the settings the new type has (``derivative_filter``, ``output_limit``, the
+gains of a FAPID turned PID...) and drops the others (:func:`auvtrack.control.spec.retype_loop`); a field of
+another family given explicitly, in the same file table or override, is still an error.
+
 A scenario becomes runs in the simulation layer below, :func:`auvtrack.sim.build.scenario_runs` (re-exported here).
 """
 
@@ -20,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from auvtrack.config import CliText, plain
+from auvtrack.control.spec import LOOP_SPECS, LOOPS, loop_type_of, retype_loop
 from auvtrack.errors import ConfigError
 from auvtrack.io import locate_data_file, read_toml_file
 from auvtrack.scenarios.schema import Scenario
@@ -90,6 +96,40 @@ def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _merge_controllers(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    """``[controllers]`` of ``top`` merged over those of ``base``, loop by loop.
+
+    A loop of ``top`` that sets another ``type`` than the same loop of ``base`` keeps only the base settings that
+    its type has (see the module doc).
+    """
+    if not isinstance(top, Mapping) or not isinstance(base, Mapping):
+        return copy.deepcopy(top)  # not tables: validation names the problem
+    out = copy.deepcopy(dict(base))
+    for family, loops in top.items():
+        below = out.get(family)
+        if not (isinstance(loops, Mapping) and isinstance(below, dict)):
+            out[family] = copy.deepcopy(loops)
+            continue
+        merged = dict(below)
+        for key, value in loops.items():
+            under = merged.get(key)
+            if key in LOOPS and isinstance(value, Mapping) and isinstance(under, dict):
+                if "type" in value and loop_type_of(value) != loop_type_of(under):
+                    under = retype_loop(under, loop_type_of(value))
+                merged[key] = _merge(under, value)
+            elif isinstance(value, Mapping) and isinstance(under, dict):
+                merged[key] = _merge(under, value)
+            else:
+                merged[key] = copy.deepcopy(value)
+        out[family] = merged
+    return out
+
+
+def _is_loop_table(parts: list[str]) -> bool:
+    """Whether a dotted path (as parts) names a loop table ``controllers.<family>.<loop>``."""
+    return len(parts) >= 3 and parts[-3] == "controllers" and parts[-1] in LOOPS
+
+
 def parse_override(text: str) -> tuple[str, Any]:
     """``"a.b=1.5"`` -> ("a.b", 1.5); the value is read as TOML (numbers, booleans, strings, arrays).
 
@@ -148,6 +188,8 @@ def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterabl
         overrides = [overrides]
     items = overrides.items() if isinstance(overrides, Mapping) else (_cli_override(o) for o in overrides)
     out = copy.deepcopy(data)
+    set_keys: dict[tuple[str, ...], set[str]] = {}  # keys set by an override, per table
+    retyped: dict[tuple[str, ...], dict[str, Any]] = {}  # loop tables whose type an override changes
     for key, value in items:
         if not isinstance(key, str):
             raise ConfigError("overrides", key, "an override key must be a dotted string such as simulation.duration")
@@ -159,7 +201,18 @@ def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterabl
             if not isinstance(nxt, dict):
                 raise ConfigError(key, value, f"{part!r} is not a table")
             node = nxt
+        table = tuple(parts[:-1])
+        if parts[-1] == "type" and _is_loop_table(parts[:-1]) and "type" not in set_keys.get(table, ()):
+            if "type" not in node or loop_type_of(node) != loop_type_of({"type": value}):
+                retyped[table] = node
+        set_keys.setdefault(table, set()).add(parts[-1])
         node[parts[-1]] = value
+    for table, node in retyped.items():  # a loop switched to another type keeps the settings that type has
+        if loop_type_of(node) in LOOP_SPECS:
+            kept = retype_loop(node, loop_type_of(node), keep=set_keys[table])
+            kept["type"] = node["type"]
+            node.clear()
+            node.update(kept)
     return out
 
 
@@ -186,7 +239,9 @@ def _library_controllers(source: Any, chain: tuple[Path, ...]) -> dict[str, Any]
     if not isinstance(controllers, dict):
         raise ConfigError(str(path), controllers, "[controllers] must be a table of controller families")
     parent = lib_data.get("controllers_from")
-    return _merge(_library_controllers(parent, (*chain, real)), controllers) if parent is not None else controllers
+    if parent is None:
+        return controllers
+    return _merge_controllers(_library_controllers(parent, (*chain, real)), controllers)
 
 
 def merge_controller_library(data: Mapping[str, Any]) -> dict[str, Any]:
@@ -199,7 +254,7 @@ def merge_controller_library(data: Mapping[str, Any]) -> dict[str, Any]:
     data = dict(data)
     lib = plain(data.pop("controllers_from", None))
     if lib is not None:
-        data["controllers"] = _merge(_library_controllers(lib, ()), data.get("controllers", {}))
+        data["controllers"] = _merge_controllers(_library_controllers(lib, ()), data.get("controllers", {}))
     return data
 
 

@@ -2,7 +2,7 @@
 
 A scenario names the vehicle, actuators, initial state, references, guidance, disturbance, simulation settings,
 and the controllers it compares. Controllers come from a library of *families* (``PID``, ``FLC``, ``FAPID``,
-``DFFL``; the paper's are in ``scenarios/paper/controllers.toml``), each giving a :class:`LoopSpec` per loop. The
+``DFFL``; the paper's are in ``scenarios/paper/controllers.toml``), each giving a :data:`LoopSpec` per loop. The
 autopilot of family F in a scenario uses, for each active loop, F's spec if the loop is one of
 ``compared_loops`` and F defines it, and the baseline ``PID`` spec otherwise; inactive loops are off. So only the
 compared loops differ between the controllers of one experiment.
@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from auvtrack.config import Config
-from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec
+from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec, OffSpec
 from auvtrack.disturbance.config import Disturbance
 from auvtrack.disturbance.waves import Waves
 from auvtrack.errors import ConfigError
@@ -193,7 +193,7 @@ class Scenario(Config):
         loops: dict[str, LoopSpec] = {}
         for loop in LOOPS:
             if loop not in self.loops:
-                loops[loop] = LoopSpec(type="off")
+                loops[loop] = OffSpec()
                 continue
             spec = getattr(fam, loop) if loop in self.compared_loops else None
             spec = spec or getattr(base, loop)

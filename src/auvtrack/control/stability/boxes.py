@@ -1,5 +1,7 @@
 """Gain boxes a scheduled (FAPID) loop can reach, their vertices, and the frozen-gain vertex (and grid) check.
 
+:class:`GainBox` itself is :class:`auvtrack.control.gains.GainBox` (the one gain-box type, re-exported here).
+
 The private ``_channel_vertices`` also gives :mod:`auvtrack.control.stability.lyapunov` its vertices.
 """
 
@@ -13,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from auvtrack.control.gains import GainBox
 from auvtrack.control.stability._common import _ALL_CHANNELS, _check_channel, _check_tf, _finite, _gains3
 from auvtrack.control.stability.depth import depth_cascade_poles
 from auvtrack.control.stability.routh import stability_margin
@@ -31,57 +34,6 @@ def _interval(name: str, value: Any) -> tuple[float, float]:
     if lo > hi:
         raise ConfigError(name, value, "lower bound must be <= upper bound")
     return lo, hi
-
-
-@dataclass(frozen=True)
-class GainBox:
-    """An axis-aligned box of PID gains ``[kp_lo, kp_hi] x [ki_lo, ki_hi] x [kd_lo, kd_hi]``.
-
-    Parameters
-    ----------
-    kp, ki, kd : (lo, hi)
-        Intervals of each gain (units of the channel, see :func:`loop_polynomial`); ``lo <= hi``.
-    """
-
-    kp: tuple[float, float]
-    ki: tuple[float, float]
-    kd: tuple[float, float]
-
-    def __post_init__(self) -> None:
-        for name in ("kp", "ki", "kd"):
-            object.__setattr__(self, name, _interval(name, getattr(self, name)))
-
-    @classmethod
-    def point(cls, gains: Sequence[float]) -> GainBox:
-        """The degenerate box of one fixed gain vector ``(kp, ki, kd)``."""
-        kp, ki, kd = _gains3(gains, "gains")
-        return cls(kp=(kp, kp), ki=(ki, ki), kd=(kd, kd))
-
-    @property
-    def lo(self) -> np.ndarray:
-        """Lower corner ``[kp_lo, ki_lo, kd_lo]``."""
-        return np.array([self.kp[0], self.ki[0], self.kd[0]])
-
-    @property
-    def hi(self) -> np.ndarray:
-        """Upper corner ``[kp_hi, ki_hi, kd_hi]``."""
-        return np.array([self.kp[1], self.ki[1], self.kd[1]])
-
-    def contains(self, gains: Sequence[float]) -> bool:
-        """Whether ``(kp, ki, kd)`` lies in the closed box."""
-        g = np.asarray(gains, dtype=float)
-        return bool(np.all(g >= self.lo) and np.all(g <= self.hi))
-
-    def intersect(self, other: GainBox) -> GainBox:
-        """Intersection with another box; ConfigError if it is empty."""
-        lo, hi = np.maximum(self.lo, other.lo), np.minimum(self.hi, other.hi)
-        if np.any(lo > hi):
-            raise ConfigError("clamp", other.to_dict(), f"does not intersect the reachable box {self.to_dict()}")
-        return GainBox(kp=(lo[0], hi[0]), ki=(lo[1], hi[1]), kd=(lo[2], hi[2]))
-
-    def to_dict(self) -> dict[str, list[float]]:
-        """``{"kp": [lo, hi], "ki": [...], "kd": [...]}`` with plain floats."""
-        return {k: [float(v) for v in getattr(self, k)] for k in ("kp", "ki", "kd")}
 
 
 def reachable_box(
@@ -158,11 +110,12 @@ def _channel_vertices(channel: Any, box: Any, inner: Any) -> tuple[np.ndarray, G
     _check_channel(channel, _ALL_CHANNELS)
     if not isinstance(box, GainBox):
         raise ConfigError("box", box, "must be a GainBox")
+    box.bounded("box")
     if channel != "depth":
         return box_vertices(box), None
     if inner is None:
         raise ConfigError("inner", inner, "the depth cascade needs the inner pitch loop gains")
-    ibox = _as_box(inner, "inner")
+    ibox = _as_box(inner, "inner").bounded("inner")
     return np.array([np.r_[o, i] for o in box_vertices(box) for i in box_vertices(ibox)]), ibox
 
 

@@ -138,7 +138,11 @@ _LOOP_KEYS = {"k0", "gains", "dk_scale", "out_range", "clamp", "box"}
 
 
 def _box_from_desc(desc: Any, name: str) -> GainBox:
-    """A gain box from a GainBox, fixed gains (kp, ki, kd) or a dict (k0/dk_scale/out_range/...)."""
+    """A (finite) gain box from a GainBox, fixed gains (kp, ki, kd) or a dict (k0/dk_scale/out_range/...)."""
+    return _box_or_point(desc, name).bounded(name)
+
+
+def _box_or_point(desc: Any, name: str) -> GainBox:
     if isinstance(desc, GainBox):
         return desc
     if not isinstance(desc, Mapping):
