@@ -180,3 +180,30 @@ def test_channel_plants_of_the_certificate_come_from_the_terms(speed):
     assert surge == pytest.approx({"m": inertia["m11"], "d": -params.X_u - 2 * params.X_uu * abs(speed), "k": 0.0})
     assert pitch == pytest.approx({"m": inertia["m55"], "d": -params.M_q, "k": params.restoring})
     assert yaw == pytest.approx({"m": inertia["m66"], "d": -params.N_r, "k": 0.0})
+
+
+def test_a_scenario_file_chooses_the_vehicle_model():
+    """``vehicle.model = "horizontal3dof"``: the paper's surface experiment in 6 states, the same answer."""
+    from auvtrack.scenarios import load_scenario, scenario_runs
+    from auvtrack.sim.runner import run_batch_specs
+
+    over = {"simulation.duration": 60.0}
+    sc5 = load_scenario("paper/horizontal", over)
+    sc3 = load_scenario("paper/horizontal", {**over, "vehicle.model": "horizontal3dof"})
+    r5 = run_batch_specs(scenario_runs(sc5), sc5.simulation)
+    r3 = run_batch_specs(scenario_runs(sc3), sc3.simulation)
+    for a, b in zip(r5, r3, strict=True):
+        assert b.state_names == HORIZONTAL_3DOF.state_names
+        assert_array_equal(b.states, a.states[:, [PAPER_5DOF.state_names.index(n) for n in b.state_names]])
+        assert b.summary["rms_cross_track"] == a.summary["rms_cross_track"]
+
+
+@pytest.mark.parametrize(
+    "scenario, override, field",
+    [("paper/depth", {}, "loops"), ("paper/horizontal", {"initial.z": 5.0}, r"initial\.z")],
+)
+def test_the_horizontal_model_refuses_what_it_cannot_simulate(scenario, override, field):
+    from auvtrack.scenarios import load_scenario
+
+    with pytest.raises(ConfigError, match=field):
+        load_scenario(scenario, {"vehicle.model": "horizontal3dof", **override})

@@ -214,6 +214,10 @@ def build_specs(plan: CampaignPlan, params: Mapping[str, float]) -> list[RunSpec
         elif table == "waves":
             waves[key] = float(value)
     plant = specs[0].plant.scaled(factors) if factors else specs[0].plant
-    x0 = Initial(**{**scenario.initial.model_dump(), **initial}).vector() if initial else specs[0].x0
+    x0 = (
+        Initial(**{**scenario.initial.model_dump(), **initial}).vector(scenario.vehicle.model)
+        if initial
+        else specs[0].x0
+    )
     sea = Waves(**{**scenario.disturbance.waves.model_dump(), **waves}) if waves else specs[0].waves
     return [dataclasses.replace(s, plant=plant, x0=x0, waves=sea) for s in specs]

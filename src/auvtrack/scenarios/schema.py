@@ -26,7 +26,9 @@ from auvtrack.guidance.paths import Path
 from auvtrack.guidance.profiles import Profile
 from auvtrack.model.actuators import ActuatorConfig
 from auvtrack.model.dynamics import STATE_NAMES
+from auvtrack.model.interface import VehicleModel
 from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
+from auvtrack.model.registry import PAPER_5DOF, vehicle_model
 from auvtrack.sim.config import Simulation
 
 # composed here, declared beside their code; importable from this module as before
@@ -56,6 +58,10 @@ class VehicleSpec(Config):
     model_config = ConfigDict(frozen=True, extra="allow", allow_inf_nan=False)
 
     preset: Literal["paper"] = "paper"
+    model: Literal["paper5dof", "horizontal3dof"] = Field(
+        "paper5dof",
+        description="Equations: the paper's 5-DOF model, or its surge-sway-yaw reduction (speed and heading only).",
+    )
     added_mass_scale: float = Field(1.0, gt=0, description="Scale of the added-mass derivatives (Section 5.5).")
 
     @model_validator(mode="after")
@@ -97,11 +103,22 @@ class Initial(Config):
     q: float = 0.0
     r: float = 0.0
 
-    def vector(self) -> np.ndarray:
-        """The state vector in kernel order and SI units."""
+    def vector(self, model: str | VehicleModel = PAPER_5DOF) -> np.ndarray:
+        """The state vector of a vehicle model in kernel order and SI units.
+
+        Parameters
+        ----------
+        model : str or VehicleModel
+            The vehicle model whose state is wanted; an initial value it has no state for must be zero.
+        """
+        vm = vehicle_model(model)
         d = self.model_dump(exclude={"start"})
         d["theta"], d["psi"] = math.radians(d.pop("theta_deg")), math.radians(d.pop("psi_deg"))
-        return np.array([d[k] for k in STATE_NAMES], dtype=float)
+        for name in STATE_NAMES:
+            if name not in vm.state_names and d[name] != 0.0:
+                field = {"theta": "theta_deg", "psi": "psi_deg"}.get(name, name)
+                raise ConfigError(f"initial.{field}", getattr(self, field), f"the {vm.name} model has no {name} state")
+        return np.array([d[k] for k in vm.state_names], dtype=float)
 
 
 class References(Config):
@@ -174,6 +191,11 @@ class Scenario(Config):
             raise ConfigError(
                 "compare", unknown, f"unknown controller(s); known: {', '.join(sorted(self.controllers))}"
             )
+        if self.vehicle.model == "horizontal3dof":
+            planar = [loop for loop in self.loops if loop not in ("speed", "heading")]
+            if planar:
+                raise ConfigError("loops", self.loops, "the horizontal3dof model has only the speed and heading loops")
+            self.initial.vector(self.vehicle.model)  # no depth, pitch, heave or pitch rate to start from
         if "PID" not in self.controllers:
             raise ConfigError("controllers", sorted(self.controllers), "the library must define the baseline 'PID'")
         for loop in self.compared_loops:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from auvtrack.model.registry import vehicle_model
 from auvtrack.sim.config import Simulation
 from auvtrack.sim.kernel import N_REF, REF
 from auvtrack.sim.runner import RunSpec
@@ -87,7 +88,8 @@ def scenario_runs(
                 scenario.autopilot(name), nominal, speed=cruise, where=f"controllers.{name}",
                 actuators=scenario.actuators, sample_time=scenario.simulation.sample_time,
             )  # fmt: skip
-    x0 = scenario.initial.vector()
+    vm = vehicle_model(scenario.vehicle.model)
+    x0 = scenario.initial.vector(vm)
     return [
         RunSpec(
             label=name,
@@ -102,6 +104,7 @@ def scenario_runs(
             config={"scenario": scenario.name, "controller": name, "vehicle": plant.model_dump()},
             path=scenario.reference.path,
             start=scenario.initial.start,
+            vehicle_model=vm,
         )
         for name in names
     ]
