@@ -124,13 +124,20 @@ def _figures() -> list[Figure]:
 def test_pool_writes_the_same_files_as_serial(tmp_path, method):
     if method not in __import__("multiprocessing").get_all_start_methods():
         pytest.skip(f"no {method} on {sys.platform}")
+    from auvtrack.plots.paper import static_figure
+
     serial = [save_figure(f, tmp_path / "serial" / f"f{k}.png") for k, f in enumerate(_figures())]
+    serial.append(save_figure(static_figure("surge_time_constant"), tmp_path / "serial" / "built.png"))
     with FigureWriter(workers=2, start_method=method) as writer:
         assert writer.parallel
         for k, f in enumerate(_figures()):
             writer.submit(f, tmp_path / "pool" / f"f{k}.png")
+        writer.submit_build(tmp_path / "pool" / "built.png", static_figure, "surge_time_constant")  # built there
         written = writer.wait()
-    assert written == [tmp_path / "pool" / f"f{k}.png" for k in range(len(serial))]
+    assert written == [
+        *(tmp_path / "pool" / f"f{k}.png" for k in range(len(serial) - 1)),
+        tmp_path / "pool" / "built.png",
+    ]
     for a, b in zip(serial, written, strict=True):
         assert a.read_bytes() == b.read_bytes() and a.read_bytes().startswith(PNG)
     assert not list(tmp_path.rglob(".*.tmp"))  # atomic writes leave nothing behind
@@ -145,6 +152,10 @@ def test_writer_falls_back_to_serial(tmp_path):
         assert one.workers == 0 and not one.parallel
         one.submit(_figures()[0], tmp_path / "b.png")
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+    with FigureWriter(workers=2) as writer:  # a builder that does not pickle is called here
+        writer.submit_build(tmp_path / "c.png", lambda: _figures()[0])
+        assert writer.wait() == [tmp_path / "c.png"]
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "c.png").read_bytes()
 
 
 def test_worker_error_is_raised(tmp_path):

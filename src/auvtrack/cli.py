@@ -263,16 +263,11 @@ def _figure_writer(figures: bool, expected: int):
 
 
 def _submit_static_figures(writer, fig_dir: Path) -> None:
-    """The figures that do not depend on a run: membership functions, control surfaces, surge time constant."""
-    from auvtrack.fuzzy import table1
-    from auvtrack.model import paper_auv
-    from auvtrack.plots.fuzzy import plot_control_surfaces, plot_membership
-    from auvtrack.plots.stability import plot_surge_time_constant
+    """The figures that depend on no run, built and written by the workers while the experiments run."""
+    from auvtrack.plots.paper import STATIC_FIGURES, static_figure
 
-    systems = table1()
-    writer.submit(plot_membership(systems[0]), fig_dir / "membership_functions.png")
-    writer.submit(plot_control_surfaces(systems), fig_dir / "control_surfaces.png")
-    writer.submit(plot_surge_time_constant(paper_auv()), fig_dir / "surge_time_constant.png")
+    for name in STATIC_FIGURES:
+        writer.submit_build(fig_dir / f"{name}.png", static_figure, name)
 
 
 def _submit_experiment_figure(writer, outcome, fig_dir: Path) -> None:
@@ -395,6 +390,7 @@ def certify(
     tf : float
         With ``continuous``: derivative filter time constant of the model [s].
     """
+
     from auvtrack.control.gate import gate
     from auvtrack.scenarios.loader import load_scenario
     from auvtrack.sim.build import cruise_speed, sample_references

@@ -24,7 +24,7 @@ from __future__ import annotations
 import os
 import pickle
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -209,9 +209,24 @@ def _warm() -> None:
         importlib.import_module(name)
 
 
+class _Build:
+    """A figure to build where it is written: ``build(*args, **kwargs)`` (a function importable by name)."""
+
+    def __init__(self, build: Callable[..., Any], args: tuple, kwargs: dict) -> None:
+        self.build, self.args, self.kwargs = build, args, kwargs
+
+    def figure(self):
+        """The figure (built now)."""
+        return self.build(*self.args, **self.kwargs)
+
+
+def _figure_of(job: Any):
+    return job.figure() if isinstance(job, _Build) else job
+
+
 def _write_pickled(payload: bytes, path: str, dpi: float) -> str:
-    """Worker job: unpickle a figure and write it to ``path``."""
-    save_figure(pickle.loads(payload), path, dpi)
+    """Worker job: unpickle a figure (or build it) and write it to ``path``."""
+    save_figure(_figure_of(pickle.loads(payload)), path, dpi)
     return path
 
 
@@ -236,7 +251,9 @@ class FigureWriter:
     until every figure is written (and re-raises a worker's error). The pool starts in a background thread, so
     the caller goes on working while the workers import matplotlib. Figures that cannot be pickled, and every
     figure after the pool failed to start or broke (a worker killed), are written in this process instead; a
-    figure whose worker died is written again here. Either way the files are the same.
+    figure whose worker died is written again here. Either way the files are the same. As with any
+    multiprocessing, workers import the main module of the program: a script that makes a writer with workers
+    must guard its entry point (``if __name__ == "__main__":``); the ``auvtrack`` command does.
 
     Parameters
     ----------
@@ -322,14 +339,34 @@ class FigureWriter:
         path : str or Path
             Destination file; its suffix gives the format.
         """
+        self._submit(fig, Path(path))
+
+    def submit_build(self, path: str | Path, build: Callable[..., Any], /, *args: Any, **kwargs: Any) -> None:
+        """Build a figure with ``build(*args, **kwargs)`` in a worker and write it to ``path``.
+
+        For figures that need none of this process's data: the building is off this process too. ``build``
+        must be importable by name (a module-level function of a module that is not ``__main__``) and the
+        arguments picklable; otherwise the figure is built and written here.
+
+        Parameters
+        ----------
+        path : str or Path
+            Destination file; its suffix gives the format.
+        build : callable
+            Returns a matplotlib Figure.
+        *args, **kwargs
+            Its arguments.
+        """
+        self._submit(_Build(build, args, kwargs), Path(path))
+
+    def _submit(self, job: Any, path: Path) -> None:
         from concurrent.futures.process import BrokenProcessPool
 
-        path = Path(path)
         pool = self._ready_pool()
-        if pool is not None:
-            try:
-                payload = pickle.dumps(fig, protocol=pickle.HIGHEST_PROTOCOL)
-            except Exception:  # an artist that does not pickle: this figure is written here
+        if pool is not None and not (isinstance(job, _Build) and getattr(job.build, "__module__", "") == "__main__"):
+            try:  # (a worker's __main__ is not ours: a builder defined there is called here)
+                payload = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
+            except Exception:  # an artist (or a builder) that does not pickle: this figure is written here
                 payload = None
             if payload is not None:
                 try:
@@ -337,7 +374,7 @@ class FigureWriter:
                     return
                 except (BrokenProcessPool, RuntimeError):
                     self._abandon()
-        save_figure(fig, path, self.dpi)
+        save_figure(_figure_of(job), path, self.dpi)
         self._jobs.append((path, None, None))
 
     def wait(self) -> list[Path]:
@@ -358,7 +395,7 @@ class FigureWriter:
                 future.result()
             except BrokenProcessPool:  # its worker died: write the figure here
                 self._abandon()
-                save_figure(pickle.loads(payload), path, self.dpi)
+                save_figure(_figure_of(pickle.loads(payload)), path, self.dpi)
         return [path for path, _, _ in jobs]
 
     def close(self) -> None:

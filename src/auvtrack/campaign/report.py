@@ -349,7 +349,9 @@ def plot_run(results: Sequence[Any], title: str = ""):
     return fig
 
 
-def report(directory: str | Path, *, console: Any = None, figures: bool = True) -> dict[str, Any]:
+def report(
+    directory: str | Path, *, console: Any = None, figures: bool = True, figure_workers: int | None = 0
+) -> dict[str, Any]:
     """Summarize a campaign directory, print it, and draw its figures (PNG) into the directory.
 
     Writes ``summary.json``, ``distributions.png`` (box plots of the campaign's metrics) and, per controller, its
@@ -365,6 +367,11 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
         Where to print; a new console if not given.
     figures : bool
         Draw and write the figures (and re-simulate the worst runs).
+    figure_workers : int, optional
+        Worker processes that write the figures while the next worst run is re-simulated
+        (:class:`auvtrack.figures.FigureWriter`); 0 writes them here; None uses every CPU (``auvtrack campaign
+        report`` does): a script that asks for workers must guard its entry point (``if __name__ ==
+        "__main__":``), as for any multiprocessing, since workers import the script's main module.
     """
     from rich.console import Console
 
@@ -389,8 +396,7 @@ def report(directory: str | Path, *, console: Any = None, figures: bool = True) 
     if figures:
         from auvtrack.figures import FigureWriter
 
-        # figures are written by worker processes while the next worst run is re-simulated (auvtrack.figures)
-        with FigureWriter(expected=1 + len(c.controllers) * c.worst_cases) as writer:
+        with FigureWriter(figure_workers, expected=1 + len(c.controllers) * c.worst_cases) as writer:
             writer.submit(plot_distributions(df, c.controllers, metrics), box_file)
             m0 = metrics[0]
             for name in c.controllers:
