@@ -309,7 +309,7 @@ def loop_command_into(cp, cs, bank, e, y, ts, work):
     return _clamp(cp[CP.sign] * v, cp[CP.lo], cp[CP.hi])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")  # inlined into the kernel: see the note at kernel.rk4_step
 def loop_update(cp, cs, u_sat, ts):
     """Advance the integrator after the actuator applied ``u_sat`` (in output units, after all limits).
 

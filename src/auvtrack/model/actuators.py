@@ -167,7 +167,7 @@ def _move(actual, target, lag, rate, ts):
     return actual + _clamp(step, -lim, lim)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined into the kernel: see the note at sim.kernel.rk4_step
 def actuator_step(a, cmd_u, cmd_q, cmd_r, u, act, ts, achievable):
     """Advance the actuator states one sample and return the applied (tau_u, tau_q, tau_r).
 

@@ -142,7 +142,12 @@ def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, out):
     out[iv] += av
 
 
-@njit(cache=True, _nrt=False)
+# Inlined into the kernel (as are loop_update and actuator_step): a call passes every array argument as a struct of
+# seven words, and the three calls per sample cost ~15 % of a single run and ~30 % of batch throughput (measured:
+# 20,000-step run 37-39 ms inlined vs 44-45 ms called; batch of 1,000 3.1-3.3e6 vs 2.1-2.3e6 steps/s), with no
+# measurable compile time. loop_command_into stays a call: inlined at its four call sites it would cut another
+# ~10 % but add ~70 % to the cold compile.
+@njit(cache=True, _nrt=False, inline="always")
 def rk4_step(model, t, s, h, tau_u, tau_q, tau_r, p, d, t0, k1, k2, k3, k4, tmp):
     """One classical RK4 step of size h [s] of the model (with the disturbance), inputs held, ``s`` in place.
 
