@@ -263,7 +263,7 @@ def loop_command(cp, cs, bank, e, y, ts):
     return loop_command_into(cp, cs, bank, e, y, ts, np.empty(exact_work_size(bank)))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")  # inlined into the kernel: see the note at sim.kernel.rk4_step
 def loop_command_into(cp, cs, bank, e, y, ts, work):
     """:func:`loop_command` with ``work`` (float64, >= ``exact_work_size(bank)``) as the fuzzy scratch.
 

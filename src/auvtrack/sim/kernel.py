@@ -133,7 +133,7 @@ MAX_RATE = 20.0  # rad/s
 MAX_PITCH = math.radians(85.0)  # psi' = r / cos(theta) is singular at 90 deg
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, out):
     vehicle_rhs(model, s, tau_u, tau_q, tau_r, p, out)
     au, av = wave_acceleration(d, t, s[0], t0)
@@ -142,11 +142,11 @@ def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, out):
     out[iv] += av
 
 
-# Inlined into the kernel (as are loop_update and actuator_step): a call passes every array argument as a struct of
-# seven words, and the three calls per sample cost ~15 % of a single run and ~30 % of batch throughput (measured:
-# 20,000-step run 37-39 ms inlined vs 44-45 ms called; batch of 1,000 3.1-3.3e6 vs 2.1-2.3e6 steps/s), with no
-# measurable compile time. loop_command_into stays a call: inlined at its four call sites it would cut another
-# ~10 % but add ~70 % to the cold compile.
+# Inlined into the kernel, as are loop_update, actuator_step and loop_command_into (at its two call sites: the depth
+# loop and one site for the three inner loops): a call passes every array argument as a struct of 5 + 2 ndim words,
+# and the fuzzy bank alone is ~100 words, so the calls cost ~40 % of one thread's throughput (measured on the
+# comprehensive FAPID batch, one thread: 2.4e6 steps/s with the calls, 3.3e6 inlined). ``_rhs`` stays a call: inlined
+# at the four RK4 stages it gained nothing measurable and cost ~5 s of cold compile (numba's IR inlining is slow).
 @njit(cache=True, _nrt=False, inline="always")
 def rk4_step(model, t, s, h, tau_u, tau_q, tau_r, p, d, t0, k1, k2, k3, k4, tmp):
     """One classical RK4 step of size h [s] of the model (with the disturbance), inputs held, ``s`` in place.
@@ -202,6 +202,24 @@ def _diverged(model, s):
             return True
     y = vehicle_outputs(model, s)
     return abs(y[5]) > MAX_SPEED or abs(y[3]) > MAX_PITCH or abs(y[8]) > MAX_RATE or abs(y[9]) > MAX_RATE
+
+
+INNER_LOOPS = (LOOP.speed, LOOP.pitch, LOOP.heading)  # the loops actuator 0, 1, 2 serves
+
+
+@njit(cache=True)
+def _dffl_command(j, model, row, cs, pc, s, ref, ts):
+    """DFFL command of inner loop j (0 speed, 1 pitch, 2 heading), clamped to the loop's limits."""
+    if j == 0:
+        rd, _ = reference_rates(row, cs, ref, ts)
+        v = dffl_surge(model, row, pc, s, ref, rd)
+    elif j == 1:
+        rd, rdd = reference_rates(row, cs, ref, ts)
+        v = dffl_pitch(model, row, pc, s, ref, rd, rdd)
+    else:
+        rd, rdd = reference_rates(row, cs, ref, ts)
+        v = dffl_yaw(model, row, pc, s, ref, rd, rdd)
+    return _clamp(v, row[CP.lo], row[CP.hi])
 
 
 @njit(cache=True)
@@ -270,11 +288,11 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps,
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     act = work[5, 0:3]
     achievable = work[6, 0:3]
+    cmds = work[7, 0:3]
     n_rec = rec_s.shape[0]
     n_x = s.shape[0]
     h = ts / n_sub
-    sp, sd, sh = ctl[LOOP.speed], ctl[LOOP.depth], ctl[LOOP.heading]
-    spi = ctl[LOOP.pitch]
+    sd = ctl[LOOP.depth]
     guidance_init(g, gs, vehicle_outputs(model, s)[4])
     act[0], act[1], act[2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or zero: cold start)
     wave_t0 = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
@@ -296,31 +314,23 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps,
         e_speed = r[REF.u] - u
         e_pitch = theta_ref - theta
         e_head = wrap_angle(psi_ref - psi)
-        # inner loops -> commands
-        cmd_u = 0.0
-        typ = sp[CP.type]
-        if typ == CT_DFFL:
-            rd, _ = reference_rates(sp, cs[LOOP.speed], r[REF.u], ts)
-            cmd_u = _clamp(dffl_surge(model, sp, pc, s, r[REF.u], rd), sp[CP.lo], sp[CP.hi])
-        elif typ != CT_OFF:
-            cmd_u = loop_command_into(sp, cs[LOOP.speed], bank, e_speed, u, ts, fz)
-        cmd_q = 0.0
-        typ = spi[CP.type]
-        if typ == CT_DFFL:
-            rd, rdd = reference_rates(spi, cs[LOOP.pitch], theta_ref, ts)
-            cmd_q = _clamp(dffl_pitch(model, spi, pc, s, theta_ref, rd, rdd), spi[CP.lo], spi[CP.hi])
-        elif typ != CT_OFF:
-            cmd_q = loop_command_into(spi, cs[LOOP.pitch], bank, e_pitch, theta, ts, fz)
-        cmd_r = 0.0
-        typ = sh[CP.type]
-        if typ == CT_DFFL:
-            rd, rdd = reference_rates(sh, cs[LOOP.heading], psi_ref, ts)
-            cmd_r = _clamp(dffl_yaw(model, sh, pc, s, psi_ref, rd, rdd), sh[CP.lo], sh[CP.hi])
-        elif typ != CT_OFF:
-            cmd_r = loop_command_into(sh, cs[LOOP.heading], bank, e_head, psi, ts, fz)
+        # inner loops -> commands: one call site for the three loops (loop_command_into is inlined, once here)
+        errors, measured, refs_now = (e_speed, e_pitch, e_head), (u, theta, psi), (r[REF.u], theta_ref, psi_ref)
+        for j in range(3):  # actuator j serves loop INNER_LOOPS[j]
+            lp = INNER_LOOPS[j]
+            row = ctl[lp]
+            typ = row[CP.type]
+            cmd = 0.0
+            if typ == CT_DFFL:
+                cmd = _dffl_command(j, model, row, cs[lp], pc, s, refs_now[j], ts)
+            elif typ != CT_OFF:
+                cmd = loop_command_into(row, cs[lp], bank, errors[j], measured[j], ts, fz)
+            cmds[j] = cmd
+        cmd_u, cmd_q, cmd_r = cmds[0], cmds[1], cmds[2]
         # actuators, then anti-windup with what they could apply
         tau_u, tau_q, tau_r = actuator_step(a, cmd_u, cmd_q, cmd_r, u, act, ts, achievable)
-        for j, lp in enumerate((LOOP.speed, LOOP.pitch, LOOP.heading)):  # actuator j serves loop lp
+        for j in range(3):  # actuator j serves loop INNER_LOOPS[j]
+            lp = INNER_LOOPS[j]
             if ctl[lp, CP.type] != CT_OFF and ctl[lp, CP.type] != CT_DFFL:
                 loop_update(ctl[lp], cs[lp], achievable[j], ts)
         if sd[CP.type] != CT_OFF:
