@@ -23,7 +23,7 @@ import time
 
 TARGETS = [  # (label, key, comparison, threshold)
     ("large batch >= single-core C", "ratio_to_c_100000", ">=", 1.0),
-    ("single 20,000-step run within 10x C", "single_run_ratio_to_c", "<=", 10.0),
+    ("single 1000 s run within 10x C", "single_run_ratio_to_c", "<=", 10.0),
     (">= 300x pure Python (single run)", "ratio_vs_pure_python_1", ">=", 300.0),
     ("exact fuzzy batched <= 1 us/pair", "fuzzy_exact_us_per_pair", "<=", 1.0),
     (">= 10,000x scikit-fuzzy per call", "ratio_skfuzzy_over_exact", ">=", 10_000.0),

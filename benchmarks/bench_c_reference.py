@@ -171,7 +171,7 @@ def run(quick: bool = False) -> dict:
 
     repeats = 3
     err = trajectory_difference(60.0 if quick else None)
-    sc, spec = comprehensive_fapid(1000.0)  # 20,000 samples
+    sc, spec = comprehensive_fapid(1000.0)  # 100,000 samples at 100 Hz
     arrays = pack_runs([spec])
     run_c(arrays, sc.simulation)
     dt = best_time(lambda: run_c(arrays, sc.simulation), repeats)

@@ -1,12 +1,12 @@
 """Scenario-steps per second of the comprehensive FAPID closed loop, beside the C reference of the same step.
 
-``paper/comprehensive`` with FAPID on speed, depth and heading (pitch PID), pursuit guidance, 20 Hz, 2 RK4
-substeps per sample. Batches of 1, 1,000 and 100,000 scenarios, each one kernel call without recording
-(``record=False``: metric accumulators only), after a warm-up call that excludes compilation. The batch is
-the run replicated N times with its initial lateral offset perturbed (seeded), so that no two scenarios are
-identical. Durations: the single run 1000 s (20,000 samples), the 1,000 batch 30 s (600 samples), the 100,000
-batch 5 s (100 samples; 1 s in ``--quick``). The C reference (``bench_c_reference``) runs the same
-scenarios single-threaded; the kernel uses every numba thread for batches. Best of ``repeats`` runs.
+``paper/comprehensive`` with FAPID on speed, depth and heading (pitch PID), pursuit guidance, 100 Hz, 1 RK4 substep
+per sample. Batches of 1, 1,000 and 100,000 scenarios, each one kernel call without recording (``record=False``:
+metric accumulators only), after a warm-up call that excludes compilation. The batch is the run replicated N times
+with its initial lateral offset perturbed (seeded), so that no two scenarios are identical. Durations: the single
+run 1000 s (100,000 samples at 100 Hz; the JSON keys still say 20000 from the 20 Hz first version), the 1,000 and
+100,000 batches 30 s (3,000 samples; the 100,000 batch 1 s in ``--quick``). The C reference (``bench_c_reference``)
+runs the same scenarios single-threaded; the kernel uses every numba thread for batches. Best of ``repeats`` runs.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from auvtrack.model.paper5dof import STATE
 from benchmarks.timing import best_time
 
-SINGLE_DURATION = 1000.0  # s: 20,000 samples
+SINGLE_DURATION = 1000.0  # s: 100,000 samples at 100 Hz
 SHARED = ("bank", "refs", "model")  # pack_runs entries shared by a whole batch (not one row per run)
 BATCH_DURATIONS = {1_000: 30.0, 100_000: 30.0}  # the same run length, so the batches differ only in size
 
@@ -94,7 +94,7 @@ def table(res: dict) -> str:
         lines.append(f"{'kernel, batch of ' + n + ' (' + str(res['durations_s'][n]) + ' s)':<34}{rate:>12.3g}"
                      f"{res['ratio_to_c'][n]:>10.2f}")  # fmt: skip
     lines.append(
-        f"single 20,000-step run: kernel {res['single_run_20000_steps_s'] * 1e3:.1f} ms, "
+        f"single 1000 s run (100,000 samples): kernel {res['single_run_20000_steps_s'] * 1e3:.1f} ms, "
         f"C {res['c_single_run_20000_steps_s'] * 1e3:.1f} ms ({res['single_run_ratio_to_c']:.1f}x C's time)"
     )
     return "\n".join(lines)

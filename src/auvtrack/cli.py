@@ -2,6 +2,8 @@
 
 Heavy imports (numba, matplotlib, the kernel) happen inside the commands, so ``auvtrack --help`` is fast.
 A user's mistake (:class:`auvtrack.errors.ConfigError`) prints one line on stderr and exits with code 2.
+About 600 lines: every command but ``campaign`` (:mod:`auvtrack.cli_campaign`) lives here because they share the
+error handling, the output-directory and figure helpers; each command body only parses and delegates.
 """
 
 from __future__ import annotations

@@ -259,8 +259,10 @@ def _cluster(client: Any, scheduler: str | None, dask_local: int | None, needed:
         if scheduler is not None:
             try:
                 own = Client(scheduler, timeout="20s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise ConfigError("--scheduler", scheduler, f"cannot connect: {exc}") from None
+            except Exception as exc:  # any failure to connect is the address's (under load, distributed
+                # can also fail to start its IO loop in time: an AssertionError with no message)
+                reason = str(exc) or type(exc).__name__
+                raise ConfigError("--scheduler", scheduler, f"cannot connect: {reason}") from None
         else:
             cluster = local_cluster(int(dask_local))
             own = Client(cluster)
