@@ -269,7 +269,7 @@ def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, 
         Final state.
     """
     s = x0.copy()
-    work = np.zeros((8, max(s.shape[0], 3)))  # k1, k2, k3, k4, tmp (RK4); act, achievable (actuators)
+    work = np.zeros((8, max(s.shape[0], 3)))  # k1, k2, k3, k4, tmp (RK4); act, achievable (actuators); commands
     cs = np.zeros((N_LOOPS, N_CS))
     fz = np.empty(exact_work_size(bank))
     gs = np.zeros(N_GSTATE)
