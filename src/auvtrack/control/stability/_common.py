@@ -7,6 +7,7 @@ linearised plant ``(m, d, k)`` of one channel, the one source of the polynomial 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -58,6 +59,13 @@ def _gains3(gains: Any, name: str) -> tuple[float, float, float]:
 
 def _plant_raw(channel: str, params: VehicleParams, speed: float) -> dict[str, float]:
     """m, d, k of a channel at straight, level cruise at ``speed``, derived from the vehicle model's terms."""
+    return dict(_channel_plant(channel, params, float(speed)))
+
+
+@functools.lru_cache(maxsize=4096)
+def _channel_plant(channel: str, params: VehicleParams, speed: float) -> tuple[tuple[str, float], ...]:
+    # Cached: the certificates ask for the same plant at every vertex and grid point (85,000 times in the
+    # stability tests), and the derivation by dual numbers costs ~0.2 ms each.
     state = np.zeros(PAPER_5DOF.n_states)
     state[STATE.u] = speed
-    return PAPER_5DOF.channel_plant(params.pack(), state, {"surge": 0, "pitch": 1, "yaw": 2}[channel])
+    return tuple(PAPER_5DOF.channel_plant(params.pack(), state, {"surge": 0, "pitch": 1, "yaw": 2}[channel]).items())
