@@ -107,3 +107,30 @@ def dffl_yaw(model, cp, p, s, psi_ref, psi_ref_dot, psi_ref_ddot):
     psi_dd = psi_ref_ddot + cp[CP.df1] * (psi_ref_dot - psi_dot) + cp[CP.df2] * wrap_angle(psi_ref - psi)
     r_dot = ct * (psi_dd - r * q * st / (ct * ct))
     return input_for_acceleration(model, s, p, 2, r_dot)
+
+
+@njit(cache=True)
+def dffl_input(k, model, cp, p, s, ref, ref_dot, ref_ddot):
+    """The DFFL law of input ``k``: 0 surge thrust [N] (:func:`dffl_surge`), 1 pitch, 2 yaw moment [N m].
+
+    Parameters
+    ----------
+    k : int
+        Input index (the loop's actuator).
+    model : int
+        Vehicle model code (``auvtrack.model.registry.MODEL_*``).
+    cp : ndarray, shape (N_CP,)
+        Packed controller parameters of the loop.
+    p : ndarray, shape (N_PARAMS,)
+        Packed parameters of the controller's vehicle model.
+    s : ndarray, shape (n_states,)
+        The model's state, SI units and radians.
+    ref, ref_dot, ref_ddot : float
+        The loop's reference (m/s or rad) and its first and second time derivatives (the surge law ignores the
+        second).
+    """
+    if k == 0:
+        return dffl_surge(model, cp, p, s, ref, ref_dot)
+    if k == 1:
+        return dffl_pitch(model, cp, p, s, ref, ref_dot, ref_ddot)
+    return dffl_yaw(model, cp, p, s, ref, ref_dot, ref_ddot)

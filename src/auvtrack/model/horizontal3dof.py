@@ -28,7 +28,6 @@ STATE = layout(
     ],
     "State of the 3-DOF horizontal-plane vehicle.",
 )
-N_STATES = 6
 DOF_START = 3  # nu = state[3:]
 INPUT_ROWS = (STATE.u, STATE.u, STATE.r)  # tau_q has no degree of freedom here (its row is never used)
 INPUT_POSITIONS = (STATE.x, STATE.x, STATE.psi)
@@ -78,6 +77,20 @@ def damping(s, p):
 
 
 @njit(cache=True, inline="always")
+def restoring(s, p):
+    """g(eta) over ``[u, v, r]`` [N, N, N m]: none in the horizontal plane.
+
+    Parameters
+    ----------
+    s : ndarray, shape (n_states,)
+        State of the model, SI units and radians.
+    p : ndarray, shape (N_PARAMS,)
+        Packed vehicle parameters.
+    """
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, inline="always")
 def mass(p):
     """The diagonal of M over ``[u, v, r]`` [kg, kg, kg m^2]."""
     return p[VP.m11], p[VP.m22], p[VP.m66]
@@ -101,11 +114,12 @@ def rhs(s, tau_u, tau_q, tau_r, p, out):
     k = kinematics(s)
     c = coriolis(s, p)
     d = damping(s, p)
+    g = restoring(s, p)
     m = mass(p)
     out[0], out[1], out[2] = k[0], k[1], k[2]
-    out[3] = (-c[0] - d[0] + tau_u) / m[0]
-    out[4] = (-c[1] - d[1]) / m[1]
-    out[5] = (-c[2] - d[2] + tau_r) / m[2]
+    out[3] = (-c[0] - d[0] - g[0] + tau_u) / m[0]
+    out[4] = (-c[1] - d[1] - g[1]) / m[1]
+    out[5] = (-c[2] - d[2] - g[2] + tau_r) / m[2]
 
 
 @njit(cache=True, inline="always")
@@ -127,9 +141,10 @@ def input_for_acceleration(s, p, k, accel):
         return 0.0
     c = coriolis(s, p)
     d = damping(s, p)
+    g = restoring(s, p)
     m = mass(p)
     j = 0 if k == 0 else 2
-    return m[j] * accel + c[j] + d[j]
+    return m[j] * accel + c[j] + d[j] + g[j]
 
 
 @njit(cache=True, inline="always")

@@ -106,14 +106,13 @@ class VehicleModel:
         Returns
         -------
         dict
-            ``m`` [kg or kg m^2], ``d`` [N s/m or N m s/rad], ``k`` [N/m or N m/rad] (0 without restoring).
+            ``m`` [kg or kg m^2], ``d`` [N s/m or N m s/rad], ``k`` [N/m or N m/rad].
         """
         row, position = self.module.INPUT_ROWS[k], self.module.INPUT_POSITIONS[k]
         x = seed(np.asarray(state, dtype=float))
         dof = row - self.dof_start
         flow = as_python(self.module.coriolis)(x, p)[dof] + as_python(self.module.damping)(x, p)[dof]
-        restoring = getattr(self.module, "restoring", None)
-        g = as_python(restoring)(x, p)[dof] if restoring is not None else 0.0
+        g = as_python(self.module.restoring)(x, p)[dof]
         m = as_python(self.module.mass)(p)[dof]
         slope = jacobian_of([flow, g])
         return {"m": float(m), "d": float(slope[0, row]), "k": float(slope[1, position])}
@@ -141,11 +140,9 @@ class VehicleModel:
             State, SI units and radians.
         """
         s = np.asarray(state, dtype=float)
-        n_dof = self.n_states - self.dof_start
-        restoring = getattr(self.module, "restoring", None)
         return {
             "kinematics": np.array(as_python(self.module.kinematics)(s), dtype=float),
             "coriolis": np.array(as_python(self.module.coriolis)(s, p), dtype=float),
             "damping": np.array(as_python(self.module.damping)(s, p), dtype=float),
-            "restoring": np.zeros(n_dof) if restoring is None else np.array(as_python(restoring)(s, p), dtype=float),
+            "restoring": np.array(as_python(self.module.restoring)(s, p), dtype=float),
         }

@@ -35,7 +35,7 @@ def cruise_point(params: VehicleParams, speed: float, heading: float = 0.0) -> t
     tau : ndarray, shape (3,)
         The trim inputs :func:`trim_inputs` (``[d11(U0) U0, 0, 0]``: the thrust that holds the speed).
     """
-    state = np.zeros(10)
+    state = np.zeros(len(STATE))
     state[STATE.psi] = heading
     state[STATE.u] = speed
     return state, trim_inputs(params, state)

@@ -36,7 +36,6 @@ STATE = layout(
     ],
     "State of the paper's 5-DOF vehicle.",
 )
-N_STATES = 10
 DOF_START = 5  # nu = state[5:]
 INPUT_ROWS = (STATE.u, STATE.q, STATE.r)  # the velocity each input (tau_u, tau_q, tau_r) drives
 INPUT_POSITIONS = (STATE.x, STATE.theta, STATE.psi)  # the position that velocity integrates

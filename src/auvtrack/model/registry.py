@@ -97,8 +97,8 @@ def vehicle_outputs(model, s):
 def surge_sway_rows(model):
     """State rows of the surge and sway velocities of model ``model`` (where body accelerations enter)."""
     if model == MODEL_HORIZONTAL3:
-        return 3, 4
-    return 5, 6
+        return horizontal3dof.STATE.u, horizontal3dof.STATE.v
+    return paper5dof.STATE.u, paper5dof.STATE.v
 
 
 @njit(cache=True, inline="always")

@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from auvtrack.control.dffl import dffl_pitch, dffl_surge, dffl_yaw
+from auvtrack.control.dffl import dffl_input
 from auvtrack.control.laws import (
     CP,
     CS,
@@ -74,7 +74,6 @@ REF = layout(
     "Sampled references, one row per sample.",
 )
 N_REF = size(REF)
-REF_NAMES = ("u_ref", "z_ref", "x_ref", "y_ref", "psi_ref_input", "theta_ref_input")
 
 # recorded signals (last axis of rec_sig)
 SIG = layout(
@@ -208,21 +207,6 @@ INNER_LOOPS = (LOOP.speed, LOOP.pitch, LOOP.heading)  # the loops actuator 0, 1,
 
 
 @njit(cache=True)
-def _dffl_command(j, model, row, cs, pc, s, ref, ts):
-    """DFFL command of inner loop j (0 speed, 1 pitch, 2 heading), clamped to the loop's limits."""
-    if j == 0:
-        rd, _ = reference_rates(row, cs, ref, ts)
-        v = dffl_surge(model, row, pc, s, ref, rd)
-    elif j == 1:
-        rd, rdd = reference_rates(row, cs, ref, ts)
-        v = dffl_pitch(model, row, pc, s, ref, rd, rdd)
-    else:
-        rd, rdd = reference_rates(row, cs, ref, ts)
-        v = dffl_yaw(model, row, pc, s, ref, rd, rdd)
-    return _clamp(v, row[CP.lo], row[CP.hi])
-
-
-@njit(cache=True)
 def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc):
     """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows.
 
@@ -322,7 +306,8 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, g, ts, n_sub, n_steps,
             typ = row[CP.type]
             cmd = 0.0
             if typ == CT_DFFL:
-                cmd = _dffl_command(j, model, row, cs[lp], pc, s, refs_now[j], ts)
+                rd, rdd = reference_rates(row, cs[lp], refs_now[j], ts)
+                cmd = _clamp(dffl_input(j, model, row, pc, s, refs_now[j], rd, rdd), row[CP.lo], row[CP.hi])
             elif typ != CT_OFF:
                 cmd = loop_command_into(row, cs[lp], bank, errors[j], measured[j], ts, fz)
             cmds[j] = cmd

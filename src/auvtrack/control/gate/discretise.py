@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from auvtrack.control.dffl import dffl_pitch, dffl_surge, dffl_yaw
+from auvtrack.control.dffl import dffl_input
 from auvtrack.control.gate._common import _KEEP, _ROW, ACTUATOR_LOOPS, PLANT_STATES, Gains
 from auvtrack.control.gate.closed_loop import ClosedLoop
 from auvtrack.control.gate.flc import flc_linearisation
@@ -58,14 +58,11 @@ def _pid_gains(row: np.ndarray, loop: str, gains: Mapping[str, Gains] | None) ->
 def _dffl_jacobian(loop: str, row: np.ndarray, pc: np.ndarray, s0: np.ndarray, speed: float) -> np.ndarray:
     """d(command)/d(state, ref, ref', ref'') of a compiled DFFL law at trim: shape (13,)."""
     base = np.concatenate([s0, [speed if loop == "speed" else 0.0, 0.0, 0.0]])
+    actuator = {"speed": 0, "pitch": 1, "heading": 2}[loop]
 
     def law(x: np.ndarray) -> float:
         s = np.ascontiguousarray(x[:10])
-        if loop == "speed":
-            return dffl_surge(MODEL_PAPER5, row, pc, s, x[10], x[11])
-        if loop == "pitch":
-            return dffl_pitch(MODEL_PAPER5, row, pc, s, x[10], x[11], x[12])
-        return dffl_yaw(MODEL_PAPER5, row, pc, s, x[10], x[11], x[12])
+        return dffl_input(actuator, MODEL_PAPER5, row, pc, s, x[10], x[11], x[12])
 
     jac = np.zeros(base.size)
     for i in range(base.size):
