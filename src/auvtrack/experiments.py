@@ -10,9 +10,11 @@ Tracked error by ``metric`` (all in SI units):
 ``speed``        u_ref - u [m/s]
 ``depth``        z_ref - z [m]
 ``heading``      wrap(psi_ref - psi) [rad]
-``cross_track``  y - f(x): lateral deviation from the path y = f(x) [m]
+``cross_track``  y - f(x) on the paper's graph paths y = f(x) (its lateral deviation); on the other paths the
+                 distance to the nearest point, positive to starboard (the recorded ``cross_track`` signal) [m]
 ``position``     distance to the moving reference point [m]
-``tracking_3d``  sqrt((y - f(x))^2 + (z - z_ref)^2): deviation from the 3-D path in the y-z plane [m]
+``tracking_3d``  sqrt(cross_track^2 + (z - z_ref)^2): deviation from the 3-D path (z_ref the path's depth when
+                 the guidance follows it) [m]
 """
 
 from __future__ import annotations
@@ -86,8 +88,7 @@ def tracked_error(result: Result, scenario: Scenario) -> np.ndarray:
         return result["e_depth"]
     if kind == "heading":
         return result["e_heading"]
-    path = scenario.reference.path
-    lateral = result["y"] - path.y_of_x(result["x"])
+    lateral = result["cross_track"]  # the kernel's: y - f(x) on the paper's graph paths, else to the nearest point
     if kind == "cross_track":
         return lateral
     if kind == "position":

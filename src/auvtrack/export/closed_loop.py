@@ -2,7 +2,7 @@
 
 :func:`closed_loop` steps the exported C controller (through :class:`~auvtrack.export.library.ExportLibrary`) once
 per sample and everything else with the kernel's compiled functions, called from Python in the kernel's order
-(:func:`auvtrack.sim.kernel._simulate_core`): guidance (:func:`~auvtrack.guidance.laws.heading_reference`),
+(:func:`auvtrack.sim.kernel._simulate_core`): guidance (:func:`~auvtrack.sim.kernel.guidance_sample`),
 actuators (:func:`~auvtrack.model.actuators.actuator_step`), ``n_sub`` RK4 steps of the model with the disturbance
 (:func:`~auvtrack.sim.kernel.rk4_step`) and the divergence test. Loops of the autopilot that were not exported run
 the kernel's laws (:func:`~auvtrack.control.laws.loop_command`, DFFL by
@@ -117,11 +117,19 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
     from auvtrack.disturbance.current import current_start
     from auvtrack.disturbance.waves import WAVE
     from auvtrack.fuzzy.compiled import exact_work_size
-    from auvtrack.guidance.laws import N_GSTATE, guidance_init, heading_reference
+    from auvtrack.guidance.laws import N_GSTATE, guidance_init
     from auvtrack.model.actuators import ACT
     from auvtrack.model.registry import vehicle_outputs
     from auvtrack.scenarios import load_scenario
-    from auvtrack.sim.kernel import INNER_LOOPS, REF, control_sample, diverged, pitch_reference, plant_sample
+    from auvtrack.sim.kernel import (
+        INNER_LOOPS,
+        REF,
+        control_sample,
+        diverged,
+        guidance_sample,
+        pitch_reference,
+        plant_sample,
+    )  # fmt: skip
     from auvtrack.sim.runner import pack_runs
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
@@ -137,7 +145,8 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
     act = np.array([a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]])
     achievable, cmds = np.zeros(3), np.zeros(3)
     gs = np.zeros(N_GSTATE)
-    guidance_init(g, gs, vehicle_outputs(model, s)[4])
+    y0 = vehicle_outputs(model, s)
+    guidance_init(g, gs, y0[0], y0[1], y0[4])
     wave_t0 = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0
     cur_speed, cur_dir, rng = current_start(cu)
     cs = np.zeros((len(LOOPS), N_CS))  # the kernel-side loops' states
@@ -157,10 +166,10 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
     for k in range(n_steps):
         t = k * ts
         r = ref[k]
-        x, y, z, theta, psi, u = vehicle_outputs(model, s)[:6]
-        psi_ref = heading_reference(g, gs, x, y, r[REF.x], r[REF.y], r[REF.psi], ts)
-        theta_ref = None if exported[depth] else pitch_reference(model, s, ctl, cs, bank, r, ts, fz)
-        given = {"u_ref": r[REF.u], "u": u, "z_ref": r[REF.z], "z": z, "theta_ref": theta_ref, "theta": theta,
+        _, _, z, theta, psi, u = vehicle_outputs(model, s)[:6]
+        psi_ref, z_ref, theta_input = guidance_sample(model, s, g, gs, ctl, r, ts)
+        theta_ref = None if exported[depth] else pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz)
+        given = {"u_ref": r[REF.u], "u": u, "z_ref": z_ref, "z": z, "theta_ref": theta_ref, "theta": theta,
                  "psi_ref": psi_ref, "psi": psi}  # fmt: skip
         for name, i in mi.items():
             lib.meas[i] = given[name]

@@ -1,9 +1,9 @@
-"""Guidance settings of a scenario and the kernel's guidance row they pack into (one declaration of its fields).
+"""Guidance settings of a scenario; they pack into the kernel's guidance row (:data:`auvtrack.guidance.row.GUIDE`).
 
-The row (``N_GUID`` floats per run) holds the guidance mode (a ``GUIDE_*`` code), the hold distance, and the
-horizontal path y = f(x) as :meth:`auvtrack.guidance.paths.Path.pack` gives it (``PATH_NONE`` when the run has no
-path; the kernel also uses the path for the cross-track metrics). Adding a guidance mode touches this module (its
-name, code and settings) and the kernel's dispatch on ``GUIDE.mode``, nothing else.
+The row holds the guidance mode (a ``GUIDE_*`` code) and its gains, the vertical mode, and the path as
+:meth:`auvtrack.guidance.paths.Path.pack` gives it (``PATH_NONE`` when the run has no path; the kernel also uses
+the path for the cross-track metrics). Adding a guidance mode touches this module and :mod:`~auvtrack.guidance.row`
+(its name, code and settings) and the dispatch in :mod:`auvtrack.guidance.laws`, nothing else.
 """
 
 from __future__ import annotations
@@ -15,28 +15,17 @@ from pydantic import Field
 
 from auvtrack.config import Config
 from auvtrack.guidance.paths import Path
-from auvtrack.layout import layout, size
-
-# guidance row: mode, hold distance, and the path y = f(x) (for the cross-track metrics; PATH_NONE if none)
-GUIDE = layout(
-    "GuidanceRow",
-    [
-        ("mode", "-", "guidance mode code (GUIDE_NONE, GUIDE_PURSUIT, GUIDE_LOS, GUIDE_ILOS, GUIDE_ALOS)"),
-        ("min_dist", "m", "pursuit: hold the heading closer than this to the target point"),
-        ("lookahead", "m", "LOS, ILOS, ALOS: lookahead distance Delta"),
-        ("ilos_gain", "-", "ILOS: integral gain sigma"),
-        ("alos_gain", "1/s", "ALOS: adaptation gain gamma of the crab-angle estimate"),
-        ("path_kind", "-", "path code (PATH_NONE, PATH_LINE, PATH_SINUSOID, PATH_PULSE)"),
-        ("path_x0", "m", "path start (north)"),
-        ("path_y0", "m", "path offset (east)"),
-        ("path_amp", "m", "path amplitude"),
-        ("path_wl", "m", "path wavelength"),
-    ],
-    "Packed guidance settings of one run.",
+from auvtrack.guidance.row import (  # noqa: F401  (the codes are re-exported: the C reference reads them here)
+    GUIDE,
+    GUIDE_ALOS,
+    GUIDE_CODES,
+    GUIDE_ILOS,
+    GUIDE_LOS,
+    GUIDE_NONE,
+    GUIDE_PURSUIT,
+    N_GUID,
+    VERTICAL_CODES,
 )
-N_GUID = size(GUIDE)
-GUIDE_NONE, GUIDE_PURSUIT, GUIDE_LOS, GUIDE_ILOS, GUIDE_ALOS = 0, 1, 2, 3, 4
-GUIDE_CODES = {"none": GUIDE_NONE, "pursuit": GUIDE_PURSUIT, "los": GUIDE_LOS, "ilos": GUIDE_ILOS, "alos": GUIDE_ALOS}
 
 
 class Guidance(Config):
@@ -44,7 +33,7 @@ class Guidance(Config):
 
     All of them output a **heading** reference psi_d for the heading loop (none is a course law: the vehicle's
     course differs from its heading by the crab angle a current or sideslip gives it). With the path's tangent angle
-    gamma and the cross-track error e (east of the path positive, perpendicular to the tangent):
+    gamma and the cross-track error e (positive to starboard of the path's direction, east of a northward path):
 
     * ``los``: psi_d = gamma - atan(e / Delta). In a steady cross current the course differs from the heading by the
       crab angle beta, so it settles where atan(e / Delta) = beta: the offset e = Delta tan(beta) (tested).
@@ -54,6 +43,17 @@ class Guidance(Config):
     * ``alos`` (adaptive LOS, Fossen, Lekkas and Pettersen; Fossen 2021, Section 12.4): psi_d = gamma - beta_hat -
       atan(e / Delta) with beta_hat' = gamma_a Delta e / sqrt(Delta^2 + e^2): the crab-angle estimate beta_hat
       converges and e goes to zero.
+
+    The cross-track error is measured from the nearest point of the path (``auvtrack.guidance.geometry``; on
+    waypoint paths, from the active segment) and the tangent gamma is the path's there.
+
+    **Depth** (``vertical``): ``profile`` (default) keeps the scenario's depth profile; ``path`` makes the path's
+    depth at the nearest point the depth loop's reference (2.5-D: helices, waypoints with depths); ``los`` is the 3-D
+    form of the horizontal law (MSS ``ALOS3D.m``): a **pitch** reference theta_d = pi_v + atan(z_e / Delta_v)
+    (pi_v the path's vertical angle, positive climbing; z_e the vertical-track error, positive below the path),
+    with ILOS's integral or ALOS's estimate alpha_hat of the angle of attack, replacing the depth loop (limited to
+    the autopilot's pitch-reference limit). It pitches the nose, not the flight path: a steady angle of attack
+    alpha leaves LOS the offset z_e = Delta_v tan(alpha), which ILOS and ALOS remove.
     """
 
     mode: Literal["none", "pursuit", "los", "ilos", "alos"] = "none"
@@ -61,6 +61,13 @@ class Guidance(Config):
     lookahead: float = Field(20.0, gt=0, description="LOS lookahead distance Delta [m].")
     ilos_gain: float = Field(0.5, gt=0, le=10.0, description="ILOS integral gain sigma [-].")
     alos_gain: float = Field(0.001, gt=0, le=1.0, description="ALOS adaptation gain gamma [1/s] (MSS demo: 0.001).")
+    vertical: Literal["profile", "path", "los"] = Field(
+        "profile", description="Depth: the depth profile, the path's depth, or the 3-D LOS pitch reference."
+    )
+    vertical_lookahead: float = Field(20.0, gt=0, description="3-D LOS vertical lookahead Delta_v [m] (MSS: 20).")
+    switch_radius: float = Field(
+        5.0, gt=0, description="Waypoints: switch segment when less than this is left of it [m] (MSS: 5)."
+    )
 
     def pack(self, path: Path | None = None) -> np.ndarray:
         """The kernel's guidance row (N_GUID) of a run following ``path`` (None: no path)."""
@@ -68,6 +75,8 @@ class Guidance(Config):
         g[GUIDE.mode] = GUIDE_CODES[self.mode]
         g[GUIDE.min_dist] = self.min_distance
         g[GUIDE.lookahead], g[GUIDE.ilos_gain], g[GUIDE.alos_gain] = self.lookahead, self.ilos_gain, self.alos_gain
+        g[GUIDE.vertical] = VERTICAL_CODES[self.vertical]
+        g[GUIDE.vertical_lookahead], g[GUIDE.switch_radius] = self.vertical_lookahead, self.switch_radius
         if path is not None:
-            g[GUIDE.path_kind : GUIDE.path_wl + 1] = path.pack()
+            path.pack_into(g)
         return g

@@ -1,9 +1,12 @@
-"""The guidance step the kernel calls each sample: dispatch on the guidance row's mode code.
+"""The guidance step the kernel calls each sample: the path's errors, then the law of the row's mode code.
 
-A guidance law reads the packed settings ``g`` (:data:`auvtrack.guidance.config.GUIDE`) and carries its own state
-``gs`` (:data:`GSTATE`, one row per run that the kernel allocates and passes through). Adding a guidance mode is a
-code and its settings in :mod:`auvtrack.guidance.config`, its law in this package, its state fields in
-:data:`GSTATE` and a branch here; the kernel does not change.
+A guidance law reads the packed settings ``g`` (:data:`auvtrack.guidance.row.GUIDE`) and carries its own state
+``gs`` (:data:`GSTATE`, one row per run that the kernel allocates and passes through). Each sample
+:func:`heading_reference` first tracks the path (:func:`track_path`: the nearest point, along-track progress,
+cross-track and vertical-track errors, the tangent), then runs the horizontal law (a heading reference) and, with
+``vertical = "los"``, the 3-D form of the same law (a pitch reference). Adding a guidance mode is a code and its
+settings in :mod:`auvtrack.guidance.config` and :mod:`auvtrack.guidance.row`, its law in this package, its state
+fields in :data:`GSTATE` and a branch here; the kernel does not change.
 """
 
 from __future__ import annotations
@@ -12,26 +15,49 @@ import math
 
 from numba import njit
 
-from auvtrack.guidance.config import GUIDE, GUIDE_ALOS, GUIDE_ILOS, GUIDE_LOS, GUIDE_PURSUIT
-from auvtrack.guidance.paths import PATH_NONE, path_offset, path_slope
+from auvtrack.guidance.geometry import arc_length, is_arc_length, is_graph, path_offset, path_point, project
 from auvtrack.guidance.pursuit import pursuit_heading
+from auvtrack.guidance.row import (
+    GUIDE,
+    GUIDE_ALOS,
+    GUIDE_ILOS,
+    GUIDE_LOS,
+    GUIDE_PURSUIT,
+    PATH_NONE,
+    PATH_WAYPOINTS,
+    VERTICAL_LOS,
+)
+from auvtrack.guidance.waypoints import next_segment, segment_errors
 from auvtrack.layout import layout, size
 
 GSTATE = layout(
     "GuidanceState",
     [
         ("psi_ref", "rad", "heading reference of the previous sample (held by pursuit near the target point)"),
+        ("theta_ref", "rad", "3-D LOS: pitch reference of this sample"),
         ("e_int", "m", "ILOS: integral state e_i of the cross-track error"),
         ("beta_hat", "rad", "ALOS: crab-angle estimate"),
+        ("z_int", "m", "3-D ILOS: integral state of the vertical-track error"),
+        ("alpha_hat", "rad", "3-D ALOS: estimate of the angle of attack (vertical crab angle)"),
+        ("w", "-", "path parameter of the nearest point (geometry module doc)"),
+        ("segment", "-", "waypoints: active segment"),
+        ("along_base", "m", "waypoints: length of the segments already left"),
+        ("along", "m", "along-track progress: horizontal arc length from the path's start to the nearest point"),
+        ("cross", "m", "cross-track error, positive to starboard of the path's direction"),
+        ("vertical", "m", "vertical-track error, positive below the path"),
+        ("z_path", "m", "depth of the path at the nearest point"),
+        ("gamma", "rad", "direction of the path's tangent at the nearest point"),
     ],
     "State of the guidance law of one run.",
 )
 N_GSTATE = size(GSTATE)
 
 
-@njit(cache=True, inline="always")
-def guidance_init(g, gs, psi0):
-    """Reset the guidance state ``gs`` (N_GSTATE,) at the start of a run whose vehicle heads ``psi0`` [rad].
+@njit(cache=True, _nrt=False)
+def guidance_init(g, gs, x, y, psi0):
+    """Reset the guidance state ``gs`` (N_GSTATE,) at the start of a run at (x, y) [m] heading ``psi0`` [rad].
+
+    The path parameter starts at the path's start (north x for graph paths) and is projected from there.
 
     Parameters
     ----------
@@ -39,20 +65,72 @@ def guidance_init(g, gs, psi0):
         Packed guidance row.
     gs : ndarray, shape (N_GSTATE,)
         Guidance state (written).
+    x, y : float
+        Initial position, north and east [m].
     psi0 : float
         Initial heading [rad].
     """
     for i in range(gs.shape[0]):
         gs[i] = 0.0
     gs[GSTATE.psi_ref] = psi0
+    kind = g[GUIDE.path_kind]
+    if kind == PATH_NONE or kind == PATH_WAYPOINTS:
+        return
+    start = g[GUIDE.path_x0] if is_graph(kind) else 0.0
+    w = project(g, start, x, y)
+    gs[GSTATE.w] = w
+    gs[GSTATE.along] = arc_length(g, start, w, 64)
+
+
+@njit(cache=True, _nrt=False)
+def track_path(g, gs, x, y, z):
+    """Nearest point, tangent and errors of this sample: writes ``w``, ``along``, ``cross``, ``vertical``,
+    ``z_path`` and ``gamma`` of ``gs``; returns the vertical path angle pi_v [rad] (positive climbing).
+
+    Graph paths keep the first-order perpendicular ``(y - f(x)) cos(gamma)`` as their cross-track error for the
+    laws (the recorded and scored error on them is the paper's lateral error y - f(x)).
+
+    Parameters
+    ----------
+    g : ndarray, shape (N_GUID,)
+        Packed guidance row.
+    gs : ndarray, shape (N_GSTATE,)
+        Guidance state (updated).
+    x, y, z : float
+        Vehicle position, north, east and down [m].
+    """
+    kind = g[GUIDE.path_kind]
+    if kind == PATH_WAYPOINTS:
+        k = int(gs[GSTATE.segment])
+        x_e, y_e, z_p, chi, pi_v, length = segment_errors(g, k, x, y)
+        gs[GSTATE.along] = gs[GSTATE.along_base] + x_e
+        gs[GSTATE.cross], gs[GSTATE.gamma], gs[GSTATE.z_path] = y_e, chi, z_p
+        k_next = next_segment(g, k, x_e, length)
+        if k_next != k:
+            gs[GSTATE.segment] = k_next
+            gs[GSTATE.along_base] += length
+    else:
+        w_old = gs[GSTATE.w]
+        w = project(g, w_old, x, y)
+        px, py, z_p, tx, ty, tz, _, _ = path_point(g, w)
+        if is_graph(kind):
+            gamma = math.atan(ty)  # the path's tangent (direction of increasing x, i.e. northward)
+            e = (y - py) * math.cos(gamma)
+        else:
+            gamma = math.atan2(ty, tx)
+            e = (-(x - px) * ty + (y - py) * tx) / math.sqrt(tx * tx + ty * ty)
+        gs[GSTATE.along] = w if is_arc_length(kind) else gs[GSTATE.along] + arc_length(g, w_old, w, 1)
+        gs[GSTATE.w], gs[GSTATE.cross], gs[GSTATE.gamma], gs[GSTATE.z_path] = w, e, gamma, z_p
+        pi_v = -math.atan2(tz, math.sqrt(tx * tx + ty * ty))
+    gs[GSTATE.vertical] = (z - z_p) * math.cos(pi_v)
+    return pi_v
 
 
 @njit(cache=True, inline="always")
-def _los(g, gs, x, y, ts):
+def _los(g, gs, ts):
     """LOS, ILOS or ALOS heading reference [rad] to the run's path (see :class:`~auvtrack.guidance.config.Guidance`)."""
-    slope = path_slope(g[GUIDE.path_kind], g[GUIDE.path_x0], g[GUIDE.path_y0], g[GUIDE.path_amp], g[GUIDE.path_wl], x)
-    gamma = math.atan(slope)  # the path's tangent (direction of increasing x, i.e. northward)
-    e = cross_track(g, x, y) * math.cos(gamma)  # perpendicular to the tangent, east of the path positive
+    gamma = gs[GSTATE.gamma]
+    e = gs[GSTATE.cross]
     delta = g[GUIDE.lookahead]
     mode = g[GUIDE.mode]
     if mode == GUIDE_ILOS:
@@ -69,17 +147,41 @@ def _los(g, gs, x, y, ts):
 
 
 @njit(cache=True, inline="always")
-def heading_reference(g, gs, x, y, x_ref, y_ref, psi_input, ts):
-    """Heading reference [rad] of this sample (and the guidance state advanced).
+def _vertical_los(g, gs, pi_v, ts):
+    """3-D form of the run's LOS law: the pitch reference [rad] (MSS ``ALOS3D.m``'s vertical channel).
+
+    theta_d = pi_v + atan(z_e / Delta_v) (LOS), with the integral (ILOS) or the angle-of-attack estimate
+    alpha_hat (ALOS) of the horizontal law's gains; z_e is positive below the path, which pitches the nose up.
+    """
+    ze = gs[GSTATE.vertical]
+    delta = g[GUIDE.vertical_lookahead]
+    mode = g[GUIDE.mode]
+    if mode == GUIDE_ILOS:
+        sigma = g[GUIDE.ilos_gain]
+        zi = gs[GSTATE.z_int]
+        arg = ze + sigma * zi
+        gs[GSTATE.z_int] = zi + ts * delta * ze / (arg * arg + delta * delta)
+        return pi_v + math.atan(arg / delta)
+    if mode == GUIDE_ALOS:
+        alpha = gs[GSTATE.alpha_hat]
+        gs[GSTATE.alpha_hat] = alpha + ts * g[GUIDE.alos_gain] * delta * ze / math.sqrt(delta * delta + ze * ze)
+        return pi_v + alpha + math.atan(ze / delta)
+    return pi_v + math.atan(ze / delta)
+
+
+@njit(cache=True, _nrt=False)
+def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
+    """Heading reference [rad] of this sample; the path errors, the 3-D pitch reference and the laws' states
+    advanced in ``gs``.
 
     Parameters
     ----------
     g : ndarray, shape (N_GUID,)
-        Packed guidance row (:data:`auvtrack.guidance.config.GUIDE`).
+        Packed guidance row (:data:`auvtrack.guidance.row.GUIDE`).
     gs : ndarray, shape (N_GSTATE,)
         Guidance state, updated in place.
-    x, y : float
-        Vehicle position, north and east [m].
+    x, y, z : float
+        Vehicle position, north, east and down [m].
     x_ref, y_ref : float
         Reference point [m] (pursuit).
     psi_input : float
@@ -87,33 +189,42 @@ def heading_reference(g, gs, x, y, x_ref, y_ref, psi_input, ts):
     ts : float
         Sample time [s] (the ILOS and ALOS states are integrated by forward Euler over it).
     """
+    pi_v = 0.0
+    if g[GUIDE.path_kind] != PATH_NONE:
+        pi_v = track_path(g, gs, x, y, z)
     mode = g[GUIDE.mode]
     if mode == GUIDE_PURSUIT:
         psi = pursuit_heading(x, y, x_ref, y_ref, gs[GSTATE.psi_ref], g[GUIDE.min_dist])
     elif mode == GUIDE_LOS or mode == GUIDE_ILOS or mode == GUIDE_ALOS:
-        psi = _los(g, gs, x, y, ts)
+        psi = _los(g, gs, ts)
     else:
         psi = psi_input
+    if g[GUIDE.vertical] == VERTICAL_LOS:
+        gs[GSTATE.theta_ref] = _vertical_los(g, gs, pi_v, ts)
     gs[GSTATE.psi_ref] = psi
     return psi
 
 
 @njit(cache=True, inline="always")
 def has_path(g):
-    """The run follows a horizontal path y = f(x) (so cross-track errors are defined); ``g`` the guidance row."""
+    """The run follows a path (so cross-track errors are defined); ``g`` the guidance row."""
     return g[GUIDE.path_kind] != PATH_NONE
 
 
 @njit(cache=True, inline="always")
-def cross_track(g, x, y):
-    """Cross-track error y - f(x) [m] to the run's path.
+def cross_track(g, gs, x, y):
+    """The scored cross-track error [m]: y - f(x) on the paper's graph paths, else the guidance's perpendicular one.
 
     Parameters
     ----------
     g : ndarray, shape (N_GUID,)
         Packed guidance row.
+    gs : ndarray, shape (N_GSTATE,)
+        Guidance state of this sample (after :func:`heading_reference`).
     x, y : float
         Vehicle position, north and east [m].
     """
-    return y - path_offset(g[GUIDE.path_kind], g[GUIDE.path_x0], g[GUIDE.path_y0], g[GUIDE.path_amp],
-                           g[GUIDE.path_wl], x)  # fmt: skip
+    kind = g[GUIDE.path_kind]
+    if is_graph(kind):
+        return y - path_offset(kind, g[GUIDE.path_x0], g[GUIDE.path_y0], g[GUIDE.path_amp], g[GUIDE.path_wl], x)
+    return gs[GSTATE.cross]

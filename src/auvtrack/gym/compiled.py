@@ -3,7 +3,7 @@
 One environment step is one controller sample of :func:`auvtrack.sim.kernel._simulate_core`, split in two halves
 around the policy:
 
-1. :func:`_observe` (sample k, state at ``t_k``): guidance (:func:`~auvtrack.guidance.laws.heading_reference`),
+1. :func:`_observe` (sample k, state at ``t_k``): guidance (:func:`~auvtrack.sim.kernel.guidance_sample`),
    the depth loop's pitch reference (:func:`~auvtrack.control.laws.loop_command_into`, unless the policy owns
    the depth loop), the tracking errors; writes the observation.
 2. :func:`_advance` (the policy's action for sample k): the inner loops' commands (the policy's where it owns the
@@ -30,11 +30,20 @@ from auvtrack.control.laws import CP, wrap_angle
 from auvtrack.disturbance.current import current_start
 from auvtrack.disturbance.waves import WAVE
 from auvtrack.guidance.config import GUIDE, GUIDE_PURSUIT
-from auvtrack.guidance.laws import guidance_init, heading_reference
+from auvtrack.guidance.laws import guidance_init
 from auvtrack.layout import layout, size
 from auvtrack.model.actuators import ACT
 from auvtrack.model.registry import vehicle_outputs
-from auvtrack.sim.kernel import INNER_LOOPS, LOOP, REF, control_sample, diverged, pitch_reference, plant_sample
+from auvtrack.sim.kernel import (
+    INNER_LOOPS,
+    LOOP,
+    REF,
+    control_sample,
+    diverged,
+    guidance_sample,
+    pitch_reference,
+    plant_sample,
+)
 
 # per-environment scalar state (rows of ES)
 ES = layout(
@@ -110,10 +119,10 @@ def _observe(model, ctl, bank, ref, g, task, ts, s, cs, fz, gs, es, obs):
     k = int(es[ES.k])
     r = ref[min(k, ref.shape[0] - 1)]  # after the last sample (truncation) the references hold their last value
     x, y, z, theta, psi, u, v, w, q, rr = vehicle_outputs(model, s)
-    psi_ref = heading_reference(g, gs, x, y, r[REF.x], r[REF.y], r[REF.psi], ts)
-    e_depth = r[REF.z] - z
+    psi_ref, z_ref, theta_input = guidance_sample(model, s, g, gs, ctl, r, ts)
+    e_depth = z_ref - z
     if task[TASK.action_of + LOOP.depth] < 0:
-        theta_ref = pitch_reference(model, s, ctl, cs, bank, r, ts, fz)
+        theta_ref = pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz)
         es[ES.theta_ref] = theta_ref
     else:
         theta_ref = es[ES.theta_ref]  # the policy's pitch reference of the previous sample
@@ -150,7 +159,7 @@ def _reset(model, a, ctl, bank, ref, d, g, task, ts, x0, cu, s, cs, fz, gs, es, 
     for j in range(es.shape[0]):
         es[j] = 0.0
     y = vehicle_outputs(model, s)
-    guidance_init(g, gs, y[4])
+    guidance_init(g, gs, y[0], y[1], y[4])
     es[ES.act], es[ES.act + 1], es[ES.act + 2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or 0: cold)
     es[ES.wave_t0] = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0
     es[ES.cur_speed], es[ES.cur_dir], rng[i] = current_start(cu)

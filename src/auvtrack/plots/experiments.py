@@ -53,11 +53,22 @@ def _time_axis(ax, outcome: ExperimentOutcome, column: str, ref: str | None, yla
     ax.legend(loc="best", fontsize=8)
 
 
-def _path_abscissae(outcome: ExperimentOutcome, n: int = 2000) -> np.ndarray:
-    """x values [m] spanning every run's track, to draw the reference path y = f(x) on."""
-    xs = np.concatenate([r["x"] for r in outcome.results.values()])
-    xs = xs[np.isfinite(xs)]
-    return np.linspace(xs.min(), xs.max(), n)
+def _path_curve(outcome: ExperimentOutcome, n: int = 2000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (x, y, z) [m] of the reference path over the stretch the runs covered (z: the path's depth, or the
+    first run's depth reference when the depth follows a profile)."""
+    path = outcome.scenario.reference.path
+    first = next(iter(outcome.results.values()))
+    if path.kind in ("sinusoid", "pulse") or (path.kind == "line" and path.heading_deg == 0.0):
+        xs = np.concatenate([r["x"] for r in outcome.results.values()])
+        xs = xs[np.isfinite(xs)]
+        xp = np.linspace(xs.min(), xs.max(), n)
+        yp, zp = path.y_of_x(xp), np.full(n, path.z0)
+    else:
+        along = np.concatenate([r["along_track"] for r in outcome.results.values()])
+        xp, yp, zp = path.curve(float(np.nanmax(along, initial=0.0)) + 10.0, n)
+    if outcome.scenario.guidance.vertical == "profile":
+        zp = np.interp(xp, first["x"], first["z_ref"]) if np.isfinite(first["x"]).all() else np.zeros_like(xp)
+    return xp, yp, zp
 
 
 def plot_speed(outcome: ExperimentOutcome) -> Figure:
@@ -88,9 +99,8 @@ def plot_horizontal(outcome: ExperimentOutcome) -> Figure:
     """Figure 11 style: the path in the x-y plane and the cross-track error."""
     fig = Figure(figsize=(9, 7), layout="constrained")
     ax = fig.subplots(2, 1)
-    path = outcome.scenario.reference.path
-    xp = _path_abscissae(outcome)
-    ax[0].plot(xp, path.y_of_x(xp), **_REF)
+    xp, yp, _ = _path_curve(outcome)
+    ax[0].plot(xp, yp, **_REF)
     for name, r in outcome.results.items():
         _path(ax[0], r["x"], r["y"], color=_color(name), lw=1.2, label=name)
     ax[0].set_xlabel("x (north) [m]")
@@ -110,12 +120,10 @@ def plot_3d(outcome: ExperimentOutcome) -> Figure:
     axy = fig.add_subplot(grid[0, 1])
     axz = fig.add_subplot(grid[1, 1])
     axe = fig.add_subplot(grid[2, :])
-    path = outcome.scenario.reference.path
     first = next(iter(outcome.results.values()))
-    xp = _path_abscissae(outcome)
-    zp = np.interp(xp, first["x"], first["z_ref"]) if np.isfinite(first["x"]).all() else np.zeros_like(xp)
-    ax3.plot(xp, path.y_of_x(xp), zp, **_REF)
-    axy.plot(xp, path.y_of_x(xp), **_REF)
+    xp, yp, zp = _path_curve(outcome)
+    ax3.plot(xp, yp, zp, **_REF)
+    axy.plot(xp, yp, **_REF)
     _series(axz, first.time, first["z_ref"], **_REF)
     for name, r in outcome.results.items():
         c = _color(name)

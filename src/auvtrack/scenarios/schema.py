@@ -257,10 +257,28 @@ class Scenario(Config):
             )
         if self.guidance.mode in ("los", "ilos", "alos") and self.reference.path.kind == "pulse":
             raise ConfigError("guidance.mode", self.guidance.mode, "line-of-sight guidance needs a path with a "
-                              "tangent everywhere (line or sinusoid), not a pulse train")  # fmt: skip
+                              "tangent everywhere, not a pulse train")  # fmt: skip
+        self._check_vertical_guidance()
         if self.metric in ("cross_track", "position", "tracking_3d") and self.reference.path is None:
             raise ConfigError("metric", self.metric, "needs reference.path")
         return self
+
+    def _check_vertical_guidance(self) -> None:
+        g, path = self.guidance, self.reference.path
+        if g.vertical != "profile" and path is None:
+            raise ConfigError("guidance.vertical", g.vertical, "following the path's depth needs reference.path")
+        if g.vertical == "los":
+            if g.mode not in ("los", "ilos", "alos"):
+                raise ConfigError("guidance.vertical", g.vertical, "the 3-D form needs guidance.mode los, ilos or alos")
+            if "depth" in self.loops or "pitch" not in self.loops:
+                raise ConfigError("loops", self.loops, "guidance.vertical = 'los' gives the pitch reference itself: "
+                                  "run the pitch loop and not the depth loop")  # fmt: skip
+        if path is not None and path.kind == "waypoints":
+            pts = path.waypoint_array()
+            shortest = float(np.min(np.hypot(*np.diff(pts[:, :2], axis=0).T)))
+            if g.switch_radius >= shortest:
+                raise ConfigError("guidance.switch_radius", g.switch_radius,
+                                  f"must be shorter than the shortest segment ({shortest:g} m)")  # fmt: skip
 
     def autopilot(self, family: str) -> Autopilot:
         """The autopilot of controller family ``family`` in this scenario (see module doc)."""

@@ -46,7 +46,8 @@ from auvtrack.control.laws import (
 from auvtrack.disturbance.current import CURRENT, body_current, current_ned, current_start, current_step
 from auvtrack.disturbance.waves import WAVE, wave_acceleration, wave_phase_reference
 from auvtrack.fuzzy.compiled import exact_work_size
-from auvtrack.guidance.laws import N_GSTATE, cross_track, guidance_init, has_path, heading_reference
+from auvtrack.guidance.laws import GSTATE, N_GSTATE, cross_track, guidance_init, has_path, heading_reference
+from auvtrack.guidance.row import GUIDE, VERTICAL_LOS, VERTICAL_PROFILE
 from auvtrack.integrals import abs_interval_integral
 from auvtrack.layout import fields, layout, size
 from auvtrack.model.actuators import ACT, actuator_step, plane_gain
@@ -96,6 +97,11 @@ SIG = layout(
         ("y_ref", "m", "reference point east"),
         ("current_n", "m/s", "north component of the ocean current"),
         ("current_e", "m/s", "east component of the ocean current"),
+        ("crab", "rad", "crab angle: course over ground minus heading"),
+        ("crab_hat", "rad", "ALOS estimate of the crab angle (0 for the other laws)"),
+        ("cross_track", "m", "cross-track error to the path, positive to starboard (graph paths: y - f(x))"),
+        ("vertical_track", "m", "vertical-track error to the path, positive below it"),
+        ("along_track", "m", "along-track progress: horizontal arc length from the path's start"),
         ("e_speed", "m/s", "speed error"),
         ("e_depth", "m", "depth error"),
         ("e_pitch", "rad", "pitch error"),
@@ -243,6 +249,31 @@ def diverged(model, s):
     return abs(y[5]) > MAX_SPEED or abs(y[3]) > MAX_PITCH or abs(y[8]) > MAX_RATE or abs(y[9]) > MAX_RATE
 
 
+@njit(cache=True, _nrt=False)
+def crab_angle(model, s):
+    """Crab angle [rad]: the course over ground minus the heading, wrapped (0 at rest).
+
+    The course is the direction of the horizontal ground velocity, the first two rows of R(Theta) nu (zyx Euler
+    angles; the 5-DOF and 3-DOF models have no roll).
+
+    Parameters
+    ----------
+    model : int
+        Vehicle model code.
+    s : ndarray, shape (n_states,)
+        The model's state (its velocities are over ground).
+    """
+    phi, theta, psi, _, _, _ = vehicle_attitude(model, s)
+    _, _, _, _, _, u, v, w, _, _ = vehicle_outputs(model, s)
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    xd = u * cp * ct + v * (cp * st * sf - sp * cf) + w * (sp * sf + cp * cf * st)
+    yd = u * sp * ct + v * (cf * cp + sf * st * sp) + w * (st * sp * cf - cp * sf)
+    if xd == 0.0 and yd == 0.0:
+        return 0.0
+    return wrap_angle(math.atan2(yd, xd) - psi)
+
+
 INNER_LOOPS = (LOOP.speed, LOOP.pitch, LOOP.heading)  # the loops actuator 0, 1, 2 serves
 
 
@@ -262,8 +293,42 @@ def _flow_speed(model, s, cu, speed, direction):
 # C export's parity loop (auvtrack.export.closed_loop). A policy or an exported controller "owns" a loop: its
 # command is given, and the scenario's law neither computes it nor winds up on it.
 @njit(cache=True, _nrt=False, inline="always")
-def pitch_reference(model, s, ctl, cs, bank, r, ts, fz):
-    """The depth outer loop's output, the pitch reference [rad] (the reference's own when the loop is off).
+def guidance_sample(model, s, g, gs, ctl, r, ts):
+    """Guidance of this sample: ``(psi_ref, z_ref, theta_input)``, the laws' state advanced in ``gs``.
+
+    The depth reference is the profile's, or the path's depth at the nearest point (``vertical = "path"`` or
+    ``"los"``); ``theta_input`` is the pitch reference used when the depth loop is off: the profile's, or the 3-D
+    LOS law's, limited to the autopilot's pitch-reference limit (the depth row's output limits).
+
+    Parameters
+    ----------
+    model : int
+        Vehicle model code.
+    s : ndarray, shape (n_states,)
+        The state the guidance sees.
+    g, gs : ndarray, shape (N_GUID,) and (N_GSTATE,)
+        Packed guidance row and guidance state (advanced).
+    ctl : ndarray, shape (N_LOOPS, N_CP)
+        Loop parameters (the pitch-reference limit).
+    r : ndarray, shape (N_REF,)
+        This sample's references.
+    ts : float
+        Sample time [s].
+    """
+    x, y, z, _, _, _, _, _, _, _ = vehicle_outputs(model, s)
+    psi_ref = heading_reference(g, gs, x, y, z, r[REF.x], r[REF.y], r[REF.psi], ts)
+    z_ref, theta_input = r[REF.z], r[REF.theta]
+    vertical = g[GUIDE.vertical]
+    if vertical != VERTICAL_PROFILE and has_path(g):
+        z_ref = gs[GSTATE.z_path]
+        if vertical == VERTICAL_LOS:
+            theta_input = _clamp(gs[GSTATE.theta_ref], ctl[LOOP.depth, CP.lo], ctl[LOOP.depth, CP.hi])
+    return psi_ref, z_ref, theta_input
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz):
+    """The depth outer loop's output, the pitch reference [rad] (``theta_input`` when the loop is off).
 
     Parameters
     ----------
@@ -275,8 +340,10 @@ def pitch_reference(model, s, ctl, cs, bank, r, ts, fz):
         Loop parameters and states (the depth row's state is advanced).
     bank : FuzzyBank
         Compiled fuzzy systems.
-    r : ndarray, shape (N_REF,)
-        This sample's references.
+    z_ref : float
+        Depth reference [m].
+    theta_input : float
+        Pitch reference when the depth loop is off [rad] (:func:`guidance_sample`).
     ts : float
         Sample time [s].
     fz : ndarray
@@ -285,8 +352,8 @@ def pitch_reference(model, s, ctl, cs, bank, r, ts, fz):
     sd = ctl[LOOP.depth]
     if sd[CP.type] != CT_OFF:
         z = vehicle_outputs(model, s)[2]
-        return loop_command_into(sd, cs[LOOP.depth], bank, r[REF.z] - z, z, ts, fz)
-    return r[REF.theta]
+        return loop_command_into(sd, cs[LOOP.depth], bank, z_ref - z, z, ts, fz)
+    return theta_input
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -475,7 +542,8 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
     cmds = work[7, 0:3]
     n_rec = rec_s.shape[0]
     n_x = s.shape[0]
-    guidance_init(g, gs, vehicle_outputs(model, s)[4])
+    x, y, _, _, psi, _, _, _, _, _ = vehicle_outputs(model, s)
+    guidance_init(g, gs, x, y, psi)
     act[0], act[1], act[2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or zero: cold start)
     wave_t0 = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
     cur_speed, cur_dir, rng = current_start(cu)
@@ -487,9 +555,9 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
         t = k * ts
         r = ref[k]
         x, y, z, _, _, _, _, _, _, _ = vehicle_outputs(model, s)
-        psi_ref = heading_reference(g, gs, x, y, r[REF.x], r[REF.y], r[REF.psi], ts)
-        theta_ref = pitch_reference(model, s, ctl, cs, bank, r, ts, fz)
-        e_depth = r[REF.z] - z
+        psi_ref, z_ref, theta_input = guidance_sample(model, s, g, gs, ctl, r, ts)
+        theta_ref = pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz)
+        e_depth = z_ref - z
         tau_u, tau_q, tau_r, u_flow, e_speed, e_pitch, e_head = control_sample(
             model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts, act,
             achievable, cmds, _NOT_OWNED, False,
@@ -526,7 +594,7 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
         acc[ACC.pos_max] = max(acc[ACC.pos_max], math.sqrt(pos2))
         acc[ACC.lat_sse] += dy * dy
         if has_path(g):
-            xt = cross_track(g, x, y)
+            xt = cross_track(g, gs, x, y)
             acc[ACC.xt_sse] += xt * xt
             acc[ACC.sse_3d] += xt * xt + e_depth * e_depth
         acc[ACC.steps] += 1.0
@@ -537,10 +605,16 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
                     rec_s[row, i] = s[i]
                 rec_g[row, SIG.tau_u], rec_g[row, SIG.tau_q], rec_g[row, SIG.tau_r] = tau_u, tau_q, tau_r
                 rec_g[row, SIG.delta] = act[1]
-                rec_g[row, SIG.u_ref], rec_g[row, SIG.z_ref] = r[REF.u], r[REF.z]
+                rec_g[row, SIG.u_ref], rec_g[row, SIG.z_ref] = r[REF.u], z_ref
                 rec_g[row, SIG.theta_ref], rec_g[row, SIG.psi_ref] = theta_ref, psi_ref
                 rec_g[row, SIG.x_ref], rec_g[row, SIG.y_ref] = r[REF.x], r[REF.y]
                 rec_g[row, SIG.current_n], rec_g[row, SIG.current_e], _ = current_ned(cu, cur_speed, cur_dir)
+                rec_g[row, SIG.crab] = crab_angle(model, s)
+                rec_g[row, SIG.crab_hat] = gs[GSTATE.beta_hat]
+                if has_path(g):
+                    rec_g[row, SIG.cross_track] = cross_track(g, gs, x, y)
+                    rec_g[row, SIG.vertical_track] = gs[GSTATE.vertical]
+                    rec_g[row, SIG.along_track] = gs[GSTATE.along]
                 rec_g[row, SIG.e_speed], rec_g[row, SIG.e_depth] = e_speed, e_depth
                 rec_g[row, SIG.e_pitch], rec_g[row, SIG.e_heading] = e_pitch, e_head
                 for lp in range(N_LOOPS):
