@@ -29,6 +29,7 @@ nav:
       - Stability gate and certificates: reference/stability.md
       - Fuzzy inference: reference/fuzzy.md
       - Guidance and disturbances: reference/guidance.md
+      - Sensors and navigation: reference/navigation.md
       - Metrics: reference/metrics.md
       - Experiments, comparison, tuning: reference/comparison.md
       - Campaigns: reference/campaign.md

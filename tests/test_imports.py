@@ -33,8 +33,8 @@ LAYERS = {
     "report_html": 0,
     # 1: the vehicle, fuzzy inference, guidance laws and references, disturbances (each with its config)
     "model": 1, "fuzzy": 1, "guidance": 1, "disturbance": 1,
-    # 2: controller specs and laws, certificates and the gate
-    "control": 2,
+    # 2: controller specs and laws, certificates and the gate; sensors and the navigation filter
+    "control": 2, "navigation": 2,
     # 3: the closed-loop kernel, batch runner, Result, a scenario turned into runs; metrics of a Result
     "sim": 3, "metrics": 3,
     # 4: scenario files, campaigns, experiments and what compares or tunes over them
