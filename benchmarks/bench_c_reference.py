@@ -120,9 +120,11 @@ def run_c(arrays: dict[str, Any], sim, record: bool = False):
 
     if arrays["model"].code != MODEL_PAPER5:
         raise ValueError("the C reference has only the paper's 5-DOF model")
+    if any(sensors.enabled for sensors in arrays["sensors"]):
+        raise ValueError("the C reference has no sensors: its controllers see the true state")
     lib = compile_reference()
     c = {k: np.ascontiguousarray(v, dtype=np.int64 if k == "ref_idx" else float)
-         for k, v in arrays.items() if k not in ("bank", "model")}  # fmt: skip
+         for k, v in arrays.items() if k not in ("bank", "model", "sensors")}  # fmt: skip
     bank = arrays["bank"]
     tables = np.ascontiguousarray(bank.tables, dtype=float)
     in_range = np.ascontiguousarray(bank.in_range, dtype=float)

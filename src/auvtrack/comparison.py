@@ -14,7 +14,8 @@ What is drawn (:func:`draw_overrides`), independently per draw:
   step_jitter)`` seconds (default 2.5 s, the shift that flipped the first version's depth ranking);
 * the initial lateral offset ``y`` (``U(-offset, +offset)`` m around the scenario's value, default 1 m) and the
   initial heading (``U(-2, 2)`` deg) when the scenario follows a path, and the initial depth (``U(0, 0.5)`` m
-  below the scenario's value) when it controls depth.
+  below the scenario's value) when it controls depth;
+* the seed of the sensors' noise when sensors are on, and of the current when it varies (Gauss-Markov).
 
 Verdict of a pair (A, B), from the 95 % paired-bootstrap interval [lo, hi] of mean(RMSE_A - RMSE_B) and a
 practical margin ``delta = RELEVANCE * (mean RMSE_A + mean RMSE_B) / 2`` (1 %: differences smaller than that are
@@ -97,6 +98,11 @@ def draw_overrides(
         out["initial.psi_deg"] = scenario.initial.psi_deg + dpsi
     if "depth" in scenario.loops:
         out["initial.z"] = scenario.initial.z + dz
+    # drawn last, and only when they matter, so the draws of the other scenarios stay as they were
+    if scenario.sensors.enabled:
+        out["sensors.seed"] = int(rng.integers(0, 2**53))
+    if scenario.disturbance.current.time_constant > 0:
+        out["disturbance.current.seed"] = int(rng.integers(0, 2**53))
     return out
 
 

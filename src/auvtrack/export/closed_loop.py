@@ -180,7 +180,7 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
             if owned[jj]:
                 cmds[jj] = float(lib.cmd[ci[name]])
         # the scenario's other loops, the actuators and anti-windup: the kernel's own sample
-        tau = control_sample(model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref,
+        tau = control_sample(model, s, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref,
                              psi_ref, ts, act, achievable, cmds, owned, exported[depth])[:3]  # fmt: skip
         states[k], inputs[k], meas_log[k] = s, tau, lib.meas
         gains[k] = cs[:, CS.kp : CS.kd + 1]

@@ -204,7 +204,7 @@ def _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, cu, action,
              task[TASK.action_of + INNER_LOOPS[2]] >= 0)  # fmt: skip
     cur_speed, cur_dir = es[ES.cur_speed], es[ES.cur_dir]
     tau_u, tau_q, tau_r, _, _, _, _ = control_sample(
-        model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, es[ES.psi_ref], ts, act,
+        model, s, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, es[ES.psi_ref], ts, act,
         achievable, cmds, owned, jd >= 0,
     )  # fmt: skip
     es[ES.wave_t0], es[ES.cur_speed], es[ES.cur_dir], rng[i] = plant_sample(

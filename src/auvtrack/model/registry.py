@@ -145,6 +145,34 @@ def current_rows(model):
     return sp.x, sp.y, sp.z, sp.u, sp.v, sp.w
 
 
+@njit(cache=True, _nrt=False)
+def vehicle_with_view(model, s, view, out):
+    """``out`` = the state ``s`` with its autopilot-view entries replaced by ``view`` (what navigation lets the
+    controllers see); entries outside the view (REMUS roll and roll rate) stay as in ``s``.
+
+    Parameters
+    ----------
+    model : int
+        A ``MODEL_*`` code.
+    s : ndarray, shape (n_states,)
+        State of the model.
+    view : ndarray, shape (10,)
+        ``(x, y, z, theta, psi, u, v, w, q, r)`` [m, rad, m/s, rad/s].
+    out : ndarray, shape (n_states,)
+        Written.
+    """
+    for i in range(s.shape[0]):
+        out[i] = s[i]
+    if model == MODEL_HORIZONTAL3:
+        out[0], out[1], out[2], out[3], out[4], out[5] = view[0], view[1], view[4], view[5], view[6], view[9]
+    elif model == MODEL_REMUS100:
+        out[0], out[1], out[2], out[4], out[5] = view[0], view[1], view[2], view[3], view[4]
+        out[6], out[7], out[8], out[10], out[11] = view[5], view[6], view[7], view[8], view[9]
+    else:
+        for i in range(10):
+            out[i] = view[i]
+
+
 @njit(cache=True, inline="always")
 def vehicle_attitude(model, s):
     """``(phi, theta, psi, p, q, r)`` [rad, rad/s] of a model's state: the attitude and the body frame's rotation.

@@ -4,6 +4,9 @@ A scenario is named ``paper/speed`` (a file shipped in the package) or given as 
 controller library with ``controllers_from = "paper/controllers"`` (the default for the shipped files); its
 ``[controllers]`` table is merged under the file's own ``[controllers]`` (the file wins, loop by loop).
 
+A variant may ``extends = "remus100/alos_waypoints"`` (a shipped name or a file path) and set only what differs:
+the base's tables are merged under the variant's, key by key (:func:`resolve_extends`).
+
 Overrides are dotted assignments applied to the raw data before validation, e.g.
 ``{"simulation.duration": 50}`` or, from the CLI, ``--set simulation.duration=50``.
 
@@ -258,9 +261,41 @@ def merge_controller_library(data: Mapping[str, Any]) -> dict[str, Any]:
     return data
 
 
+def _deep_merge(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` with ``top`` merged over it: tables merge key by key, everything else (lists too) is replaced."""
+    out = copy.deepcopy(dict(base))
+    for key, value in top.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def resolve_extends(data: Mapping[str, Any], chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """Raw scenario data with the scenario it ``extends`` (a file or shipped name) merged under it.
+
+    A variant names its base and sets only what differs, e.g. ``extends = "remus100/alos_waypoints"`` and a
+    ``[sensors]`` table: tables merge key by key, the variant winning; other values, lists included, replace the
+    base's. Bases may extend others; a cycle is a :class:`ConfigError` naming the file.
+    """
+    data = dict(data)
+    source = plain(data.pop("extends", None))
+    if source is None:
+        return data
+    if not isinstance(source, str):
+        raise ConfigError("extends", source, "must be a string (a scenario file or shipped name)")
+    base, path = read_toml(source, field="extends")
+    real = Path(path).resolve()
+    if real in chain:
+        cycle = " -> ".join(p.name for p in (*chain, real))
+        raise ConfigError("extends", source, f"scenarios extend each other in a cycle ({cycle})")
+    return _deep_merge(resolve_extends(base, (*chain, real)), data)
+
+
 def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
-    """Validate raw scenario data (after merging its controller library)."""
-    return Scenario(**merge_controller_library(data))
+    """Validate raw scenario data (after merging the scenario it extends and its controller library)."""
+    return Scenario(**merge_controller_library(resolve_extends(data)))
 
 
 def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Scenario:

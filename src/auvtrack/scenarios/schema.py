@@ -24,6 +24,7 @@ from auvtrack.errors import ConfigError
 from auvtrack.guidance.config import Guidance
 from auvtrack.guidance.paths import Path
 from auvtrack.guidance.profiles import Profile
+from auvtrack.navigation.config import Sensors
 from auvtrack.model.actuators import ActuatorConfig, Actuators, FinActuatorConfig
 from auvtrack.model.interface import VehicleModel
 from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
@@ -190,6 +191,9 @@ class Scenario(Config):
     initial: Initial = Initial()
     reference: References = References()
     guidance: Guidance = Guidance()
+    sensors: Sensors = Field(
+        Sensors(), description="Seeded sensors and the estimator the controllers read (off: the true state)."
+    )
     disturbance: Disturbance = Disturbance()
     controllers: dict[str, ControllerFamily] = Field(default_factory=dict)
     fuzzy_mf_width: float = Field(
@@ -259,6 +263,7 @@ class Scenario(Config):
             raise ConfigError("guidance.mode", self.guidance.mode, "line-of-sight guidance needs a path with a "
                               "tangent everywhere, not a pulse train")  # fmt: skip
         self._check_vertical_guidance()
+        self.sensors.pack(self.simulation.sample_time)  # a channel faster than the controller: named here
         if self.metric in ("cross_track", "position", "tracking_3d") and self.reference.path is None:
             raise ConfigError("metric", self.metric, "needs reference.path")
         return self

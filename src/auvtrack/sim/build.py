@@ -102,6 +102,7 @@ def scenario_runs(
             waves=scenario.disturbance.waves,
             current=scenario.disturbance.current,
             guidance=scenario.guidance,
+            sensors=scenario.sensors,
             config={
                 "scenario": scenario.name,
                 "controller": name,

@@ -46,12 +46,21 @@ from auvtrack.control.laws import (
 from auvtrack.disturbance.current import CURRENT, body_current, current_ned, current_start, current_step
 from auvtrack.disturbance.waves import WAVE, wave_acceleration, wave_phase_reference
 from auvtrack.fuzzy.compiled import exact_work_size
-from auvtrack.guidance.laws import GSTATE, N_GSTATE, cross_track, guidance_init, has_path, heading_reference
+from auvtrack.guidance.laws import GSTATE, N_GSTATE, cross_track, guidance_init, has_path, heading_reference, track_path
 from auvtrack.guidance.row import GUIDE, VERTICAL_LOS, VERTICAL_PROFILE
 from auvtrack.integrals import abs_interval_integral
 from auvtrack.layout import fields, layout, size
 from auvtrack.model.actuators import ACT, actuator_step, plane_gain
-from auvtrack.model.registry import current_rows, surge_sway_rows, vehicle_attitude, vehicle_outputs, vehicle_rhs
+from auvtrack.model.registry import (
+    current_rows,
+    surge_sway_rows,
+    vehicle_attitude,
+    vehicle_outputs,
+    vehicle_rhs,
+    vehicle_with_view,
+)
+from auvtrack.navigation.layouts import N_NAVSTATE, N_VIEW, NAV
+from auvtrack.navigation.step import navigation_init, navigation_sample
 
 LOOP = layout(
     "Loops",
@@ -102,6 +111,10 @@ SIG = layout(
         ("cross_track", "m", "cross-track error to the path, positive to starboard (graph paths: y - f(x))"),
         ("vertical_track", "m", "vertical-track error to the path, positive below it"),
         ("along_track", "m", "along-track progress: horizontal arc length from the path's start"),
+        ("nav_x", "m", "north position the controllers saw (the truth without sensors)"),
+        ("nav_y", "m", "east position the controllers saw"),
+        ("nav_z", "m", "depth the controllers saw"),
+        ("nav_psi", "rad", "heading the controllers saw"),
         ("e_speed", "m/s", "speed error"),
         ("e_depth", "m", "depth error"),
         ("e_pitch", "rad", "pitch error"),
@@ -357,7 +370,7 @@ def pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def control_sample(model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, u_ref, theta_ref, psi_ref, ts, act,
+def control_sample(model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, u_ref, theta_ref, psi_ref, ts, act,
                    achievable, cmds, owned, depth_owned):  # fmt: skip
     """Inner loops -> actuators -> anti-windup for one sample; returns (tau_u, tau_q, tau_r, flow speed, errors).
 
@@ -370,7 +383,9 @@ def control_sample(model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, u
     model : int
         Vehicle model code.
     s : ndarray, shape (n_states,)
-        The model's state.
+        The model's state (the flow over the stern plane).
+    sv : ndarray, shape (n_states,)
+        The state the controllers see (``s`` itself without sensors; see :mod:`auvtrack.navigation`).
     pc : ndarray
         Packed parameters of the controller's model (DFFL).
     a : ndarray, shape (N_ACT,)
@@ -396,7 +411,7 @@ def control_sample(model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, u
     depth_owned : bool
         The depth loop's output was given.
     """
-    _, _, _, theta, psi, u, _, _, _, _ = vehicle_outputs(model, s)
+    _, _, _, theta, psi, u, _, _, _, _ = vehicle_outputs(model, sv)
     e_speed = u_ref - u
     e_pitch = theta_ref - theta
     e_head = wrap_angle(psi_ref - psi)
@@ -411,7 +426,7 @@ def control_sample(model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, u
         cmd = 0.0
         if typ == CT_DFFL:
             rd, rdd = reference_rates(row, cs[lp], refs_now[j], ts)
-            cmd = _clamp(dffl_input(j, model, row, pc, s, refs_now[j], rd, rdd), row[CP.lo], row[CP.hi])
+            cmd = _clamp(dffl_input(j, model, row, pc, sv, refs_now[j], rd, rdd), row[CP.lo], row[CP.hi])
         elif typ != CT_OFF:
             cmd = loop_command_into(row, cs[lp], bank, errors[j], measured[j], ts, fz)
         cmds[j] = cmd
@@ -472,8 +487,15 @@ def plant_sample(model, s, p, d, cu, t, ts, n_sub, tau_u, tau_q, tau_r, wave_t0,
 _NOT_OWNED = (False, False, False)
 
 
+@njit(cache=True, inline="always")
+def _view_into(model, s, out):
+    """Write the autopilot view of state ``s`` into ``out`` (N_VIEW,)."""
+    out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9] = vehicle_outputs(model, s)
+
+
 @njit(cache=True)
-def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc):
+def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g,
+                 acc):  # fmt: skip
     """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows.
 
     Parameters
@@ -500,6 +522,8 @@ def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_ste
         Packed ocean current (:class:`auvtrack.disturbance.current.Current`).
     g : ndarray, shape (N_GUID,)
         Guidance settings.
+    nav : ndarray, shape (N_NAV,)
+        Packed sensors and estimator (:class:`auvtrack.navigation.Sensors`).
     ts : float
         Sample time [s].
     n_sub : int
@@ -524,9 +548,12 @@ def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_ste
     work = np.zeros((9, max(s.shape[0], 3)))  # k1, k2, k3, k4, tmp (RK4); act, achievable; commands; relative state
     cs = np.zeros((N_LOOPS, N_CS))
     fz = np.empty(exact_work_size(bank))
-    gs = np.zeros(N_GSTATE)
-    _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc,
-                   work, cs, fz, gs)  # fmt: skip
+    gs = np.zeros((2, N_GSTATE))  # the guidance's (from what it sees) and the scoring's (from the truth)
+    ns = np.zeros(N_NAVSTATE)
+    views = np.zeros((2, N_VIEW))  # the true view, the seen view
+    sv = np.zeros(s.shape[0])  # the state the controllers see
+    _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g,
+                   acc, work, cs, fz, gs, ns, views, sv)  # fmt: skip
     return s
 
 
@@ -534,16 +561,30 @@ def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_ste
 # Counting costs an atomic add per array view or argument, and the counters of the arrays shared by the batch
 # (ctl, refs, bank) then bounce between cores.
 @njit(cache=True, _nrt=False)
-def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc,
-                   work, cs, fz, gs):  # fmt: skip
-    """The loop of :func:`simulate_one` on preallocated ``s``, scratch ``work`` (9, >= n_states), ``cs`` and ``gs``."""
+def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g,
+                   acc, work, cs, fz, gs_both, ns, views, sv_buf):  # fmt: skip
+    """The loop of :func:`simulate_one` on preallocated ``s``, scratch ``work`` (9, >= n_states), ``cs``, the guidance
+    states ``gs_both`` (2, N_GSTATE), the navigation state ``ns``, ``views`` (2, N_VIEW) and ``sv_buf`` (n_states,).
+
+    With sensors on, guidance and controllers see ``sv`` (the state with the navigation's view) while every score
+    and recorded error is the truth's: a second guidance state tracks the path from the true position.
+    """
     act = work[5, 0:3]
     achievable = work[6, 0:3]
     cmds = work[7, 0:3]
     n_rec = rec_s.shape[0]
     n_x = s.shape[0]
+    sensing = nav[NAV.active] != 0.0
+    gs = gs_both[0]
+    gt = gs_both[1] if sensing else gs_both[0]  # the path errors scored: from the truth
+    truth, seen = views[0], views[1]
+    sv = sv_buf if sensing else s
     x, y, _, _, psi, _, _, _, _, _ = vehicle_outputs(model, s)
     guidance_init(g, gs, x, y, psi)
+    guidance_init(g, gs_both[1], x, y, psi)
+    if sensing:
+        _view_into(model, s, truth)
+        navigation_init(nav, ns, truth)
     act[0], act[1], act[2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or zero: cold start)
     wave_t0 = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
     cur_speed, cur_dir, rng = current_start(cu)
@@ -554,14 +595,27 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
     for k in range(n_steps):
         t = k * ts
         r = ref[k]
-        x, y, z, _, _, _, _, _, _, _ = vehicle_outputs(model, s)
-        psi_ref, z_ref, theta_input = guidance_sample(model, s, g, gs, ctl, r, ts)
-        theta_ref = pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz)
-        e_depth = z_ref - z
-        tau_u, tau_q, tau_r, u_flow, e_speed, e_pitch, e_head = control_sample(
-            model, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts, act,
+        x, y, z, theta, psi, u, _, _, _, _ = vehicle_outputs(model, s)
+        if sensing:  # what the controllers and the guidance see (auvtrack.navigation)
+            _view_into(model, s, truth)
+            navigation_sample(nav, ns, truth, k, ts, seen)
+            vehicle_with_view(model, s, seen, sv)
+        psi_ref, z_ref, theta_input = guidance_sample(model, sv, g, gs, ctl, r, ts)
+        theta_ref = pitch_reference(model, sv, ctl, cs, bank, z_ref, theta_input, ts, fz)
+        z_scored = z_ref
+        if sensing and has_path(g):
+            track_path(g, gt, x, y, z)
+            if g[GUIDE.vertical] != VERTICAL_PROFILE:
+                z_scored = gt[GSTATE.z_path]
+        tau_u, tau_q, tau_r, u_flow, _, _, _ = control_sample(
+            model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts, act,
             achievable, cmds, _NOT_OWNED, False,
         )  # fmt: skip
+        # the scored errors are the truth's (the controllers' own are the same without sensors)
+        e_speed = r[REF.u] - u
+        e_depth = z_scored - z
+        e_pitch = theta_ref - theta
+        e_head = wrap_angle(psi_ref - psi)
         cmd_q = cmds[1]
         # bookkeeping
         acc[ACC.sse + 0] += e_speed * e_speed
@@ -594,7 +648,7 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
         acc[ACC.pos_max] = max(acc[ACC.pos_max], math.sqrt(pos2))
         acc[ACC.lat_sse] += dy * dy
         if has_path(g):
-            xt = cross_track(g, gs, x, y)
+            xt = cross_track(g, gt, x, y)
             acc[ACC.xt_sse] += xt * xt
             acc[ACC.sse_3d] += xt * xt + e_depth * e_depth
         acc[ACC.steps] += 1.0
@@ -605,16 +659,19 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
                     rec_s[row, i] = s[i]
                 rec_g[row, SIG.tau_u], rec_g[row, SIG.tau_q], rec_g[row, SIG.tau_r] = tau_u, tau_q, tau_r
                 rec_g[row, SIG.delta] = act[1]
-                rec_g[row, SIG.u_ref], rec_g[row, SIG.z_ref] = r[REF.u], z_ref
+                rec_g[row, SIG.u_ref], rec_g[row, SIG.z_ref] = r[REF.u], z_scored
                 rec_g[row, SIG.theta_ref], rec_g[row, SIG.psi_ref] = theta_ref, psi_ref
                 rec_g[row, SIG.x_ref], rec_g[row, SIG.y_ref] = r[REF.x], r[REF.y]
                 rec_g[row, SIG.current_n], rec_g[row, SIG.current_e], _ = current_ned(cu, cur_speed, cur_dir)
                 rec_g[row, SIG.crab] = crab_angle(model, s)
                 rec_g[row, SIG.crab_hat] = gs[GSTATE.beta_hat]
                 if has_path(g):
-                    rec_g[row, SIG.cross_track] = cross_track(g, gs, x, y)
-                    rec_g[row, SIG.vertical_track] = gs[GSTATE.vertical]
-                    rec_g[row, SIG.along_track] = gs[GSTATE.along]
+                    rec_g[row, SIG.cross_track] = xt
+                    rec_g[row, SIG.vertical_track] = gt[GSTATE.vertical]
+                    rec_g[row, SIG.along_track] = gt[GSTATE.along]
+                sx, sy, sz, _, spsi, _, _, _, _, _ = vehicle_outputs(model, sv)
+                rec_g[row, SIG.nav_x], rec_g[row, SIG.nav_y], rec_g[row, SIG.nav_z], rec_g[row, SIG.nav_psi] = (
+                    sx, sy, sz, spsi)  # fmt: skip
                 rec_g[row, SIG.e_speed], rec_g[row, SIG.e_depth] = e_speed, e_depth
                 rec_g[row, SIG.e_pitch], rec_g[row, SIG.e_heading] = e_pitch, e_head
                 for lp in range(N_LOOPS):
@@ -637,7 +694,7 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, ts, n_sub, n_st
 
 
 @njit(cache=True, parallel=True)
-def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid, ts, n_sub, n_steps, rec_every,
+def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid, nav, ts, n_sub, n_steps, rec_every,
               rec_s, rec_g, acc, final):  # fmt: skip
     """Run N scenarios of one vehicle model in parallel.
 
@@ -667,6 +724,8 @@ def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid,
         Packed ocean currents.
     guid : ndarray, shape (N, N_GUID)
         Guidance settings.
+    nav : ndarray, shape (N, N_NAV)
+        Packed sensors and estimators.
     ts : float
         Sample time [s].
     n_sub : int
@@ -687,6 +746,6 @@ def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid,
     n = x0.shape[0]
     for i in prange(n):
         final[i] = simulate_one(
-            model, x0[i], vp[i], vc[i], act[i], ctl[i], bank, refs[ref_idx[i]], dist[i], cur[i], guid[i], ts, n_sub,
-            n_steps, rec_every, rec_s[i], rec_g[i], acc[i],
+            model, x0[i], vp[i], vc[i], act[i], ctl[i], bank, refs[ref_idx[i]], dist[i], cur[i], guid[i], nav[i], ts,
+            n_sub, n_steps, rec_every, rec_s[i], rec_g[i], acc[i],
         )  # fmt: skip

@@ -27,6 +27,7 @@ from auvtrack.model.linearize import trim_inputs
 from auvtrack.model.params import VehicleParams
 from auvtrack.model.registry import PAPER_5DOF
 from auvtrack.model.remus_params import Remus100Params
+from auvtrack.navigation.config import Sensors
 from auvtrack.sim.config import Simulation
 from auvtrack.sim.kernel import N_ACC, N_SIG, SIGNAL_NAMES, SIGNAL_UNITS, run_batch
 from auvtrack.sim.limits import check_memory
@@ -51,6 +52,7 @@ class RunSpec:
     waves: Waves = field(default_factory=Waves)
     current: Current = field(default_factory=Current)
     guidance: Guidance = field(default_factory=Guidance)
+    sensors: Sensors = field(default_factory=Sensors)  # off: the controllers see the true state
     config: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None  # the horizontal path y = f(x), for the cross-track metrics (None: no path)
     start: str = "trim"  # "trim": actuators and integrators start at the trim of x0; "cold": at zero
@@ -136,6 +138,7 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
         dist=np.stack([s.waves.pack() for s in specs]),
         cur=np.stack([s.current.pack() for s in specs]),
         guid=np.stack([s.guidance.pack(s.path) for s in specs]),
+        sensors=tuple(s.sensors for s in specs),  # packed by run_packed: their periods count the sample time
     )
 
 
@@ -171,13 +174,14 @@ def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
         raise ValueError(f"references have {arrays['refs'].shape[1]} samples, need {n_steps}")
     n_rec = math.ceil(n_steps / sim.record_every) if record else 0
     n_x = arrays["x0"].shape[1]
+    nav = np.stack([c.pack(sim.sample_time) for c in arrays["sensors"]])
     rec_s = np.zeros((n, n_rec, n_x))
     rec_g = np.zeros((n, n_rec, N_SIG))
     acc = np.zeros((n, N_ACC))
     final = np.zeros((n, n_x))
     run_batch(
         int(arrays["model"].code), arrays["x0"], arrays["vp"], arrays["vc"], arrays["act"], arrays["ctl"],
-        arrays["bank"], arrays["refs"], arrays["ref_idx"], arrays["dist"], arrays["cur"], arrays["guid"],
+        arrays["bank"], arrays["refs"], arrays["ref_idx"], arrays["dist"], arrays["cur"], arrays["guid"], nav,
         float(sim.sample_time),
         int(sim.substeps), int(n_steps), int(sim.record_every), rec_s, rec_g, acc, final,
     )  # fmt: skip
