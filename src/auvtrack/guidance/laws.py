@@ -84,8 +84,9 @@ def guidance_init(g, gs, x, y, psi0):
 
 @njit(cache=True, _nrt=False)
 def track_path(g, gs, x, y, z):
-    """Nearest point, tangent and errors of this sample: writes ``w``, ``along``, ``cross``, ``vertical``,
-    ``z_path`` and ``gamma`` of ``gs``; returns the vertical path angle pi_v [rad] (positive climbing).
+    """Nearest point, tangent and errors of this sample; returns the path's vertical angle pi_v [rad].
+
+    Writes ``w``, ``along``, ``cross``, ``vertical``, ``z_path`` and ``gamma`` of ``gs`` (pi_v positive climbing).
 
     Graph paths keep the first-order perpendicular ``(y - f(x)) cos(gamma)`` as their cross-track error for the
     laws (the recorded and scored error on them is the paper's lateral error y - f(x)).
@@ -171,8 +172,7 @@ def _vertical_los(g, gs, pi_v, ts):
 
 @njit(cache=True, _nrt=False)
 def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
-    """Heading reference [rad] of this sample; the path errors, the 3-D pitch reference and the laws' states
-    advanced in ``gs``.
+    """Heading reference [rad] of this sample; the path errors, the 3-D pitch reference and the laws' states in ``gs``.
 
     Parameters
     ----------

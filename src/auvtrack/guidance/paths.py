@@ -170,6 +170,11 @@ class Path(Config):
 
         Graph paths and the lemniscate are inverted from a dense table of their arc length; waypoint paths are
         the polyline (continued along its last bearing).
+
+        Parameters
+        ----------
+        s : array_like
+            Horizontal arc lengths [m].
         """
         s = np.asarray(s, dtype=float)
         if self.kind == "waypoints":
@@ -198,7 +203,15 @@ class Path(Config):
         return p[..., 0], p[..., 1], p[..., 2]
 
     def curve(self, length: float, n: int = 2000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``n`` points (x, y, z) [m] of the path from its start over ``length`` metres of arc (for figures)."""
+        """``n`` points (x, y, z) [m] of the path from its start over ``length`` metres of arc (for figures).
+
+        Parameters
+        ----------
+        length : float
+            Horizontal arc length to cover [m].
+        n : int
+            Number of points.
+        """
         return self.at_arc_length(np.linspace(0.0, max(float(length), 1e-9), n))
 
     def point(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

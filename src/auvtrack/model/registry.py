@@ -147,8 +147,10 @@ def current_rows(model):
 
 @njit(cache=True, _nrt=False)
 def vehicle_with_view(model, s, view, out):
-    """``out`` = the state ``s`` with its autopilot-view entries replaced by ``view`` (what navigation lets the
-    controllers see); entries outside the view (REMUS roll and roll rate) stay as in ``s``.
+    """``out`` = the state ``s`` with its autopilot-view entries replaced by ``view``.
+
+    That is what navigation lets the controllers see; entries outside the view (REMUS roll and roll rate) stay as
+    in ``s``.
 
     Parameters
     ----------

@@ -278,6 +278,13 @@ def resolve_extends(data: Mapping[str, Any], chain: tuple[Path, ...] = ()) -> di
     A variant names its base and sets only what differs, e.g. ``extends = "remus100/alos_waypoints"`` and a
     ``[sensors]`` table: tables merge key by key, the variant winning; other values, lists included, replace the
     base's. Bases may extend others; a cycle is a :class:`ConfigError` naming the file.
+
+    Parameters
+    ----------
+    data : mapping
+        Raw scenario data (its ``extends`` key, if any, is consumed).
+    chain : tuple of Path
+        Files already on the way here (cycle detection).
     """
     data = dict(data)
     source = plain(data.pop("extends", None))
@@ -313,4 +320,4 @@ def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     Scenario
     """
     data, _ = read_toml(source)
-    return scenario_from_dict(apply_overrides(data, overrides))
+    return scenario_from_dict(apply_overrides(resolve_extends(data), overrides))

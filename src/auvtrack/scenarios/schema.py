@@ -24,12 +24,12 @@ from auvtrack.errors import ConfigError
 from auvtrack.guidance.config import Guidance
 from auvtrack.guidance.paths import Path
 from auvtrack.guidance.profiles import Profile
-from auvtrack.navigation.config import Sensors
 from auvtrack.model.actuators import ActuatorConfig, Actuators, FinActuatorConfig
 from auvtrack.model.interface import VehicleModel
 from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
 from auvtrack.model.registry import PAPER_5DOF, vehicle_model
 from auvtrack.model.remus_params import Remus100Params, make_remus100, remus100
+from auvtrack.navigation.config import Sensors
 from auvtrack.sim.config import Simulation
 
 # composed here, declared beside their code; importable from this module as before
