@@ -78,3 +78,19 @@ def test_los_on_the_paper_sinusoid_and_its_errors():
         load_scenario("paper/horizontal", ["guidance.mode=los", "guidance.lookahead=-1"])
     with pytest.raises(ConfigError, match=r"guidance\.mode"):
         load_scenario("paper/speed", ["guidance.mode=ilos"])  # needs a path
+
+
+def _late_cross_track_rms(mode: str) -> float:
+    sc = load_scenario("paper/horizontal", [f"guidance.mode={mode}", "guidance.lookahead=10"])
+    (spec,) = scenario_runs(sc, ["PID"])
+    r = run_batch_specs([spec], sc.simulation)[0]
+    late = r.time > 60.0  # after the rise from the 10 m initial offset
+    return float(np.sqrt(np.mean(r["cross_track"][late] ** 2)))
+
+
+def test_readme_claim_most_of_the_paper_horizontal_steady_error_is_pursuit():
+    # README, "Path following": after the first 60 s the PID's cross-track RMSE is 0.74 m under the paper's
+    # pursuit and 0.21 m under LOS (Delta = 10 m): pursuit cuts the bends of the sinusoid
+    pursuit, los = _late_cross_track_rms("pursuit"), _late_cross_track_rms("los")
+    assert pursuit == pytest.approx(0.74, abs=0.005)
+    assert los == pytest.approx(0.21, abs=0.005)
