@@ -28,29 +28,7 @@ from auvtrack.scenarios import load_scenario
 from auvtrack.sim.config import Simulation
 from auvtrack.sim.kernel import N_REF
 from auvtrack.sim.runner import RunSpec, run_batch_specs
-
-MASK64 = (1 << 64) - 1
-
-
-# --- an independent splitmix64 + Box-Muller (Steele, Lea & Flood 2014; Vigna's reference C code) -----------------
-
-
-def splitmix64_ref(state: int) -> tuple[int, int]:
-    """One splitmix64 step on Python ints: the state advances by the golden gamma, the output is its mix."""
-    state = (state + 0x9E3779B97F4A7C15) & MASK64
-    z = state
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
-    return state, z ^ (z >> 31)
-
-
-def standard_normal_ref(state: int) -> tuple[int, float]:
-    """Box-Muller (cosine branch) on two 53-bit uniforms: u1 in (0, 1] (so log(u1) is finite), u2 in [0, 1)."""
-    state, a = splitmix64_ref(state)
-    state, b = splitmix64_ref(state)
-    u1 = ((a >> 11) + 1) / 2.0**53
-    u2 = (b >> 11) / 2.0**53
-    return state, math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+from rng_reference import MASK64, splitmix64_ref, standard_normal_ref
 
 
 def test_reference_splitmix64_matches_the_published_vector():

@@ -30,29 +30,18 @@ from auvtrack.navigation import (
     sensor_noise,
 )
 from auvtrack.navigation.sensors import NOISE_TAG
+from rng_reference import splitmix64_ref, standard_normal_ref
 
-MASK64 = (1 << 64) - 1
 TS = 0.1
 DEG = math.pi / 180
-
-
-# --- an independent splitmix64 + Box-Muller on Python ints (Steele, Lea & Flood 2014; Vigna's splitmix64.c) ---------
-def splitmix64_ref(state: int) -> tuple[int, int]:
-    state = (state + 0x9E3779B97F4A7C15) & MASK64
-    z = state
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
-    return state, z ^ (z >> 31)
 
 
 def normal_stream_ref(state: int, count: int) -> list[float]:
     """The first ``count`` Box-Muller draws (cosine branch, u1 in (0, 1]) of the splitmix64 stream from ``state``."""
     out = []
     for _ in range(count):
-        state, a = splitmix64_ref(state)
-        state, b = splitmix64_ref(state)
-        u1, u2 = ((a >> 11) + 1) / 2.0**53, (b >> 11) / 2.0**53
-        out.append(math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2))
+        state, z = standard_normal_ref(state)
+        out.append(z)
     return out
 
 

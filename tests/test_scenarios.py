@@ -206,3 +206,21 @@ def test_bad_overrides_name_the_field(override, field):
 def test_override_does_not_touch_the_shipped_file():
     load_scenario("paper/speed", {"simulation.duration": 1.0})
     assert load_scenario("paper/speed").simulation.duration == 200.0
+
+
+def test_a_variant_extends_its_base_and_a_cycle_is_named(tmp_path):
+    from auvtrack.errors import ConfigError
+    from auvtrack.scenarios.loader import load_scenario
+
+    base = load_scenario("paper/speed")
+    variant = tmp_path / "variant.toml"
+    variant.write_text('extends = "paper/speed"\nname = "variant"\n[simulation]\nduration = 7.0\n')
+    v = load_scenario(str(variant))
+    assert v.name == "variant" and v.simulation.duration == 7.0
+    assert v.simulation.sample_time == base.simulation.sample_time  # a table merges key by key
+    assert v.reference == base.reference and v.controllers == base.controllers
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text(f'extends = "{b}"\nname = "a"\n')
+    b.write_text(f'extends = "{a}"\nname = "b"\n')
+    with pytest.raises(ConfigError, match="cycle through extends"):
+        load_scenario(str(a))

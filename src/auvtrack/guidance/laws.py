@@ -128,46 +128,27 @@ def track_path(g, gs, x, y, z):
 
 
 @njit(cache=True, inline="always")
-def _los(g, gs, ts):
-    """LOS, ILOS or ALOS heading reference [rad] to the run's path (see :class:`~auvtrack.guidance.config.Guidance`)."""
-    gamma = gs[GSTATE.gamma]
-    e = gs[GSTATE.cross]
-    delta = g[GUIDE.lookahead]
-    mode = g[GUIDE.mode]
-    if mode == GUIDE_ILOS:
-        sigma = g[GUIDE.ilos_gain]
-        ei = gs[GSTATE.e_int]
-        arg = e + sigma * ei
-        gs[GSTATE.e_int] = ei + ts * delta * e / (arg * arg + delta * delta)
-        return gamma - math.atan(arg / delta)
-    if mode == GUIDE_ALOS:
-        beta = gs[GSTATE.beta_hat]
-        gs[GSTATE.beta_hat] = beta + ts * g[GUIDE.alos_gain] * delta * e / math.sqrt(delta * delta + e * e)
-        return gamma - beta - math.atan(e / delta)
-    return gamma - math.atan(e / delta)
+def _los_angle(g, gs, e, delta, i_int, i_est, ts):
+    """The angle a line-of-sight law turns from the path's direction for the error ``e`` [m], its state advanced.
 
-
-@njit(cache=True, inline="always")
-def _vertical_los(g, gs, pi_v, ts):
-    """3-D form of the run's LOS law: the pitch reference [rad] (MSS ``ALOS3D.m``'s vertical channel).
-
-    theta_d = pi_v + atan(z_e / Delta_v) (LOS), with the integral (ILOS) or the angle-of-attack estimate
-    alpha_hat (ALOS) of the horizontal law's gains; z_e is positive below the path, which pitches the nose up.
+    LOS: atan(e / Delta); ILOS: atan((e + sigma e_i) / Delta) with e_i' = Delta e / ((e + sigma e_i)^2 + Delta^2)
+    (state ``gs[i_int]``); ALOS: est + atan(e / Delta) with est' = gamma Delta e / sqrt(Delta^2 + e^2) (state
+    ``gs[i_est]``); the states are integrated by forward Euler over ``ts`` [s]. The horizontal law subtracts it
+    from the path's direction, the vertical one adds it to the path's angle (see
+    :class:`~auvtrack.guidance.config.Guidance`).
     """
-    ze = gs[GSTATE.vertical]
-    delta = g[GUIDE.vertical_lookahead]
     mode = g[GUIDE.mode]
     if mode == GUIDE_ILOS:
         sigma = g[GUIDE.ilos_gain]
-        zi = gs[GSTATE.z_int]
-        arg = ze + sigma * zi
-        gs[GSTATE.z_int] = zi + ts * delta * ze / (arg * arg + delta * delta)
-        return pi_v + math.atan(arg / delta)
+        ei = gs[i_int]
+        arg = e + sigma * ei
+        gs[i_int] = ei + ts * delta * e / (arg * arg + delta * delta)
+        return math.atan(arg / delta)
     if mode == GUIDE_ALOS:
-        alpha = gs[GSTATE.alpha_hat]
-        gs[GSTATE.alpha_hat] = alpha + ts * g[GUIDE.alos_gain] * delta * ze / math.sqrt(delta * delta + ze * ze)
-        return pi_v + alpha + math.atan(ze / delta)
-    return pi_v + math.atan(ze / delta)
+        est = gs[i_est]
+        gs[i_est] = est + ts * g[GUIDE.alos_gain] * delta * e / math.sqrt(delta * delta + e * e)
+        return est + math.atan(e / delta)
+    return math.atan(e / delta)
 
 
 @njit(cache=True, _nrt=False)
@@ -196,11 +177,14 @@ def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
     if mode == GUIDE_PURSUIT:
         psi = pursuit_heading(x, y, x_ref, y_ref, gs[GSTATE.psi_ref], g[GUIDE.min_dist])
     elif mode == GUIDE_LOS or mode == GUIDE_ILOS or mode == GUIDE_ALOS:
-        psi = _los(g, gs, ts)
+        psi = gs[GSTATE.gamma] - _los_angle(g, gs, gs[GSTATE.cross], g[GUIDE.lookahead], GSTATE.e_int,
+                                            GSTATE.beta_hat, ts)  # fmt: skip
     else:
         psi = psi_input
     if g[GUIDE.vertical] == VERTICAL_LOS:
-        gs[GSTATE.theta_ref] = _vertical_los(g, gs, pi_v, ts)
+        # the 3-D form (MSS ALOS3D.m's vertical channel): below the path (z_e > 0) pitches the nose up
+        gs[GSTATE.theta_ref] = pi_v + _los_angle(g, gs, gs[GSTATE.vertical], g[GUIDE.vertical_lookahead],
+                                                 GSTATE.z_int, GSTATE.alpha_hat, ts)  # fmt: skip
     gs[GSTATE.psi_ref] = psi
     return psi
 

@@ -222,15 +222,21 @@ def apply_overrides(data: dict[str, Any], overrides: Mapping[str, Any] | Iterabl
 LIBRARY_KEYS = ("controllers", "controllers_from", "description")
 
 
+def _read_in_chain(source: str, field: str, chain: tuple[Path, ...]) -> tuple[dict[str, Any], str, Path]:
+    """Read a file that another names through ``field``: ``(data, path, resolved path)``; a cycle is an error."""
+    data, path = read_toml(source, field=field)
+    real = Path(path).resolve()
+    if real in chain:
+        cycle = " -> ".join(p.name for p in (*chain, real))
+        raise ConfigError(str(path), None, f"files name each other in a cycle through {field} ({cycle})")
+    return data, path, real
+
+
 def _library_controllers(source: Any, chain: tuple[Path, ...]) -> dict[str, Any]:
     """The ``[controllers]`` of a library file, with the libraries it names itself merged under it."""
     if not isinstance(source, str):
         raise ConfigError("controllers_from", source, "must be a string (a library file or shipped name)")
-    lib_data, path = read_toml(source, field="controllers_from")
-    real = Path(path).resolve()
-    if real in chain:
-        cycle = " -> ".join(p.name for p in (*chain, real))
-        raise ConfigError(str(path), None, f"controller libraries form a cycle through controllers_from ({cycle})")
+    lib_data, path, real = _read_in_chain(source, "controllers_from", chain)
     unknown = [k for k in lib_data if k not in LIBRARY_KEYS]
     if unknown:
         raise ConfigError(
@@ -292,11 +298,7 @@ def resolve_extends(data: Mapping[str, Any], chain: tuple[Path, ...] = ()) -> di
         return data
     if not isinstance(source, str):
         raise ConfigError("extends", source, "must be a string (a scenario file or shipped name)")
-    base, path = read_toml(source, field="extends")
-    real = Path(path).resolve()
-    if real in chain:
-        cycle = " -> ".join(p.name for p in (*chain, real))
-        raise ConfigError("extends", source, f"scenarios extend each other in a cycle ({cycle})")
+    base, _, real = _read_in_chain(source, "extends", chain)
     return _deep_merge(resolve_extends(base, (*chain, real)), data)
 
 
