@@ -18,6 +18,7 @@ nav:
       - Certify gains: tutorials/certify.md
       - Run a campaign on a Dask cluster: tutorials/campaign.md
       - The REMUS 100 in a current: tutorials/remus.md
+      - "Path following: guidance, sensors, EKF": tutorials/guidance.md
       - Export a controller to C: tutorials/export-c.md
       - Train a policy in the Gymnasium env: tutorials/gym.md
   - Reference:
