@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from auvtrack.campaign.spec import (
+    NOISE_SEED,
     REMUS_FIELDS,
     REMUS_GROUPS,
     VEHICLE_FIELDS,
@@ -167,7 +168,8 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
             try:
                 _scenario(apply_overrides(data, {key: value}))
             except ConfigError as exc:
-                raise ConfigError(f"vary.scenario.{key}", value, f"does not make a valid scenario: {exc}") from None
+                raise ConfigError(f"vary.scenario.{key}", value,
+                                  f"does not make a valid scenario: {exc.field}: {exc.reason}") from None  # fmt: skip
     metrics = metric_names()
     for m in campaign.metrics:
         if m not in metrics:
@@ -250,4 +252,11 @@ def build_specs(plan: CampaignPlan, params: Mapping[str, float]) -> list[RunSpec
     )
     sea = Waves(**{**scenario.disturbance.waves.model_dump(), **waves}) if waves else specs[0].waves
     flow = Current(**{**scenario.disturbance.current.model_dump(), **current}) if current else specs[0].current
-    return [dataclasses.replace(s, plant=plant, x0=x0, waves=sea, current=flow) for s in specs]
+    sensors = specs[0].sensors
+    if NOISE_SEED in params:  # each run its own noise, the same for every controller of the run
+        seed = int(params[NOISE_SEED])
+        if sensors.enabled and "sensors.seed" not in choices:
+            sensors = sensors.model_copy(update={"seed": seed})
+        if flow.time_constant > 0 and "seed" not in current:
+            flow = flow.model_copy(update={"seed": seed})
+    return [dataclasses.replace(s, plant=plant, x0=x0, waves=sea, current=flow, sensors=sensors) for s in specs]

@@ -28,6 +28,7 @@ from auvtrack.campaign.runner import (
     plan_from_directory,
     primary_metric,
 )
+from auvtrack.campaign.spec import NOISE_SEED
 from auvtrack.errors import ConfigError
 from auvtrack.io import atomic_write_text, output_path
 from auvtrack.report_html import REPORT_NAME, campaign_report, campaign_verdict, write_report
@@ -280,8 +281,8 @@ def parameters_of(row: Any, df_columns: Sequence[str]) -> dict[str, float]:
     dict
         ``{column: value}``: vehicle entries are scale factors [-], the others in their columns' SI units.
     """
-    prefixes = ("vehicle.", "initial.", "waves.", "scenario.")
-    return {c: float(row[c]) for c in df_columns if c.startswith(prefixes)}
+    prefixes = ("vehicle.", "initial.", "waves.", "current.", "scenario.")
+    return {c: float(row[c]) for c in df_columns if c.startswith(prefixes) or c == NOISE_SEED}
 
 
 def resimulate(plan: CampaignPlan, params: dict[str, float]) -> list[Any]:

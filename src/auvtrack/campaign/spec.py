@@ -46,6 +46,11 @@ draws one uniform number from ``SeedSequence(seed, spawn_key=(run_index, crc32(n
 distribution's inverse CDF. So run i of every controller sees the same vehicle and sea, any chunk can be
 regenerated independently (whatever the chunking, on whichever worker), and adding a parameter to a campaign does
 not change the draws of the others.
+
+**Noise.** Every run also gets its own seed (result column ``noise_seed``, from ``(seed, run index)`` the same
+way), which seeds the sensors' noise (when the base scenario has sensors on and ``sensors.seed`` is not varied)
+and a Gauss-Markov current (when it varies in time and ``vary.current.seed`` is not given): the runs of a campaign
+see independent noise, and every controller of a run the same.
 """
 
 from __future__ import annotations
@@ -190,7 +195,7 @@ class Choice(Config):
     """One of ``values``, each equally likely (the draw, and its result column, is the index of the value)."""
 
     dist: Literal["choice"] = "choice"
-    values: list[str | float] = Field(..., min_length=1, description="The values to choose from.")
+    values: list[str | int | float] = Field(..., min_length=1, description="The values to choose from.")
 
     def ppf(self, u: float) -> float:
         """Index of the value at ``u`` in (0, 1)."""
@@ -434,7 +439,27 @@ def sample_run(campaign: Campaign, run: int) -> dict[str, float]:
     """
     if not 0 <= run < campaign.runs:
         raise IndexError(f"run {run} out of range (0..{campaign.runs - 1})")
-    return {col: dist.ppf(_uniform01(campaign.seed, run, col)) for col, dist in campaign.vary.columns().items()}
+    out = {col: dist.ppf(_uniform01(campaign.seed, run, col)) for col, dist in campaign.vary.columns().items()}
+    out[NOISE_SEED] = run_noise_seed(campaign.seed, run)
+    return out
+
+
+NOISE_SEED = "noise_seed"  # the result column of each run's seed of the sensors' noise and a varying current
+
+
+def run_noise_seed(seed: int, run: int) -> int:
+    """The seed of run ``run``'s random sequences (sensor noise, a Gauss-Markov current): 53 bits of
+    ``SeedSequence(seed, spawn_key=(run, crc32("noise_seed")))``, the same for every controller of the run.
+
+    Parameters
+    ----------
+    seed : int
+        The campaign's seed.
+    run : int
+        Run index.
+    """
+    ss = np.random.SeedSequence(seed, spawn_key=(run, zlib.crc32(NOISE_SEED.encode())))
+    return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(11))
 
 
 def sample_table(campaign: Campaign, runs: Iterable[int] | None = None):
