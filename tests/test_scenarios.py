@@ -224,3 +224,17 @@ def test_a_variant_extends_its_base_and_a_cycle_is_named(tmp_path):
     b.write_text(f'extends = "{a}"\nname = "b"\n')
     with pytest.raises(ConfigError, match="cycle through extends"):
         load_scenario(str(a))
+
+
+def test_files_named_by_a_scenario_are_found_beside_it(tmp_path, monkeypatch):
+    from auvtrack.scenarios.loader import load_scenario
+
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "lib.toml").write_text('controllers_from = "paper/controllers"\n[controllers.PID.speed]\ntype = "PID"\n'
+                                  "kp = 123.0\nki = 1.0\nkd = 0.0\n")  # fmt: skip
+    (sub / "base.toml").write_text('extends = "paper/speed"\nname = "base"\ncontrollers_from = "lib.toml"\n')
+    (sub / "variant.toml").write_text('extends = "base.toml"\nname = "variant"\n')
+    monkeypatch.chdir(tmp_path)  # not the files' directory
+    v = load_scenario("sub/variant.toml")
+    assert v.name == "variant" and v.controllers["PID"].speed.kp == 123.0

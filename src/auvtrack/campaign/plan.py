@@ -60,9 +60,9 @@ def metric_names() -> list[str]:
 # ------------------------------------------------------------------ the plan: base scenario and runs
 def resolve_scenario_data(campaign: Campaign) -> dict[str, Any]:
     """The base scenario's raw data with the campaign's overrides applied and its controller library merged."""
-    from auvtrack.scenarios.loader import apply_overrides, merge_controller_library, read_toml, resolve_extends
+    from auvtrack.scenarios.loader import apply_overrides, merge_controller_library, read_anchored, resolve_extends
 
-    data, _ = read_toml(campaign.scenario)
+    data, _ = read_anchored(campaign.scenario)
     return merge_controller_library(apply_overrides(resolve_extends(data), campaign.overrides))
 
 

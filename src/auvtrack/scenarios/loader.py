@@ -4,7 +4,8 @@ A scenario is named ``paper/speed`` (a file shipped in the package) or given as 
 controller library with ``controllers_from = "paper/controllers"`` (the default for the shipped files); its
 ``[controllers]`` table is merged under the file's own ``[controllers]`` (the file wins, loop by loop).
 
-A variant may ``extends = "remus100/alos_waypoints"`` (a shipped name or a file path) and set only what differs:
+A variant may ``extends = "remus100/alos_waypoints"`` (a shipped name, or a file path, relative to the file that
+names it as for ``controllers_from``) and set only what differs:
 the base's tables are merged under the variant's, key by key (:func:`resolve_extends`).
 
 Overrides are dotted assignments applied to the raw data before validation, e.g.
@@ -41,6 +42,7 @@ __all__ = [
     "load_scenario",
     "merge_controller_library",
     "parse_override",
+    "read_anchored",
     "read_toml",
     "scenario_from_dict",
     "scenario_runs",
@@ -87,6 +89,31 @@ def read_toml(source: str | Path, field: str = "scenario") -> tuple[dict[str, An
     """
     path = locate_data_file(source, field, _package_file, shipped_scenarios)
     return read_toml_file(path, field), str(path)
+
+
+REFERENCE_KEYS = ("extends", "controllers_from")  # keys that name another file
+
+
+def read_anchored(source: str | Path, field: str = "scenario") -> tuple[dict[str, Any], str]:
+    """:func:`read_toml`, with the files it names (``extends``, ``controllers_from``) found beside it.
+
+    A relative path in those keys is read relative to the file that names it when such a file exists there (else
+    as given: relative to the working directory, or a shipped name).
+
+    Parameters
+    ----------
+    source : str or Path
+        Path, or shipped name.
+    field : str
+        Config field naming the file in errors.
+    """
+    data, path = read_toml(source, field)
+    here = Path(path).parent
+    for key in REFERENCE_KEYS:
+        ref = data.get(key)
+        if isinstance(ref, str) and not Path(ref).is_absolute() and (here / ref).is_file():
+            data[key] = str(here / ref)
+    return data, path
 
 
 def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
@@ -224,7 +251,7 @@ LIBRARY_KEYS = ("controllers", "controllers_from", "description")
 
 def _read_in_chain(source: str, field: str, chain: tuple[Path, ...]) -> tuple[dict[str, Any], str, Path]:
     """Read a file that another names through ``field``: ``(data, path, resolved path)``; a cycle is an error."""
-    data, path = read_toml(source, field=field)
+    data, path = read_anchored(source, field=field)
     real = Path(path).resolve()
     if real in chain:
         cycle = " -> ".join(p.name for p in (*chain, real))
@@ -321,5 +348,5 @@ def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     -------
     Scenario
     """
-    data, _ = read_toml(source)
+    data, _ = read_anchored(source)
     return scenario_from_dict(apply_overrides(resolve_extends(data), overrides))
