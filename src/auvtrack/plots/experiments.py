@@ -105,6 +105,8 @@ def plot_horizontal(outcome: ExperimentOutcome) -> Figure:
         _path(ax[0], r["x"], r["y"], color=_color(name), lw=1.2, label=name)
     ax[0].set_xlabel("x (north) [m]")
     ax[0].set_ylabel("y (east) [m]")
+    if outcome.scenario.reference.path.kind not in ("sinusoid", "pulse", "line"):
+        ax[0].set_aspect("equal", adjustable="datalim")
     ax[0].legend(fontsize=8)
     ax[0].grid(alpha=0.3)
     _error_axis(ax[1], outcome, "tracked error [m]")
@@ -138,6 +140,8 @@ def plot_3d(outcome: ExperimentOutcome) -> Figure:
     axy.set_xlabel("x [m]")
     axy.set_ylabel("y [m]")
     axy.grid(alpha=0.3)
+    if outcome.scenario.reference.path.kind not in ("sinusoid", "pulse", "line"):
+        axy.set_aspect("equal", adjustable="datalim")  # circles look round; the paper's graph paths stay stretched
     axz.invert_yaxis()
     axz.set_xlabel("time [s]")
     axz.set_ylabel("depth z [m]")
