@@ -316,7 +316,7 @@ def test_report_summary_figures_and_worst_case_resimulation(tmp_path):
 
 
 def test_shipped_campaigns_are_valid():
-    assert shipped_campaigns() == ["campaigns/hydrodynamic", "campaigns/sea_state"]
+    assert shipped_campaigns() == ["campaigns/hydrodynamic", "campaigns/navigation", "campaigns/sea_state"]
     hydro = load_campaign("campaigns/hydrodynamic")
     assert hydro.controllers == ["PID", "FLC", "FAPID"] and len(hydro.vary.vehicle) == 15
     assert all(d.lo == 0.8 and d.hi == 1.2 for d in hydro.vary.vehicle.values())
