@@ -7,7 +7,10 @@
    processes), with the ratios figures / no figures and cold / warm;
 5. peak RSS of the 100,000-scenario metrics-only batch (fresh process);
 6. ns per ``step()`` of the C99 export (``auvtrack export-c``) beside the kernel's closed-loop step;
-7. env-steps/s of the Gymnasium vector env (``auvtrack.gym``, N = 1, 64, 4096) beside a plain-Python env.
+7. env-steps/s of the Gymnasium vector env (``auvtrack.gym``, N = 1, 64, 4096) beside a plain-Python env;
+8. REMUS 100 steps/s beside the paper's 5-DOF model (``bench_remus``), and with path guidance, sensors and the
+   EKF beside its heading-profile scenario (``bench_guidance``); ns per ``navigation_sample`` call
+   (``bench_navigation``).
 
 Prints a table and, with ``--json FILE``, writes every figure (written to a temporary name, then renamed).
 ``--quick`` runs shorter versions (about a minute). Machines are shared and noisy: each figure is a best of
@@ -80,6 +83,12 @@ def run_all(quick: bool = False) -> dict:
     from benchmarks import bench_remus
 
     res.update(_step("REMUS 100 vs the paper's model", bench_remus.run, quick))
+    from benchmarks import bench_guidance
+
+    res.update(_step("REMUS 100 with path guidance, sensors and the EKF", bench_guidance.run, quick))
+    from benchmarks import bench_navigation
+
+    res.update(_step("one navigation_sample call (sensors, EKF)", bench_navigation.run, quick))
     from benchmarks import bench_gym
 
     res.update(_step("Gymnasium vector env vs plain Python", bench_gym.run, quick))
@@ -119,6 +128,14 @@ def report(res: dict) -> str:
         from benchmarks.bench_export import table as export_table
 
         lines += ["", "== C99 export (auvtrack export-c), paper/comprehensive ==", export_table(res)]
+    if "guidance_batch" in res:
+        from benchmarks.bench_guidance import table as guidance_table
+
+        lines += ["", "== REMUS 100: path guidance, sensors, EKF (batch 1,000) ==", guidance_table(res)]
+    if "navigation_samples_per_run" in res:
+        from benchmarks.bench_navigation import table as navigation_table
+
+        lines += ["", "== navigation_sample (one call) ==", navigation_table(res)]
     if "gym_vector_steps_per_s" in res:
         from benchmarks.bench_gym import table as gym_table
 

@@ -1,8 +1,8 @@
 """Benchmark of one ``navigation_sample`` call: sensors off, measurements only, and the EKF, side by side.
 
-Run ``python benchmarks/bench_navigation.py [--quick]``. A compiled loop calls
-:func:`auvtrack.navigation.navigation_sample` once per sample (as the kernel will) on a moving true view and
-prints ns per call and the ratio to the sensors-off call. The machines are shared and noisy: compare the ratios
+Run ``python -m benchmarks.bench_navigation [--quick]`` (also a section of ``python -m benchmarks``). A compiled
+loop calls :func:`auvtrack.navigation.navigation_sample` once per sample (as the kernel does) on a moving true view
+and prints ns per call and the ratio to the sensors-off call. The machines are shared and noisy: compare the ratios
 of one run, never assert times.
 """
 
@@ -77,8 +77,8 @@ CASES = {
 }
 
 
-def main(quick: bool = False) -> dict[str, float]:
-    """Print ns per call of each case and its ratio to sensors off; return the ns per call by case."""
+def measure(quick: bool = False) -> dict[str, float]:
+    """ns per call of each case (best of several runs of a compiled loop), by case name."""
     n = 200_000 if quick else 1_000_000
     ns_state = np.zeros(N_NAVSTATE)
     out: dict[str, float] = {}
@@ -86,11 +86,33 @@ def main(quick: bool = False) -> dict[str, float]:
         nav = sensors.pack(TS)
         _loop(nav, ns_state, 10, TS)  # compile
         out[name] = best_time(lambda nav=nav: _loop(nav, ns_state, n, TS), 3 if quick else 5) / n * 1e9
-    base = out["sensors off"]
-    print(f"navigation_sample, {n:,} samples per run (best of several)")
-    for name, t in out.items():
-        print(f"  {name:40s} {t:8.1f} ns/call   {t / base:7.1f}x sensors off")
     return out
+
+
+def run(quick: bool = False) -> dict:
+    """JSON-able figures for ``python -m benchmarks``: ns per call and the ratio to sensors off, by case."""
+    out = measure(quick)
+    res: dict = {"navigation_samples_per_run": 200_000 if quick else 1_000_000}
+    for name, t in out.items():
+        res[f"navigation_ns_per_call::{name}"] = t
+        res[f"navigation_ratio_to_off::{name}"] = t / out["sensors off"]
+    return res
+
+
+def table(res: dict) -> str:
+    """The figures of :func:`run` as a text table."""
+    lines = [f"navigation_sample, {res['navigation_samples_per_run']:,} samples per run (best of several)"]
+    for name in CASES:
+        t, r = res[f"navigation_ns_per_call::{name}"], res[f"navigation_ratio_to_off::{name}"]
+        lines.append(f"  {name:40s} {t:8.1f} ns/call   {r:7.1f}x sensors off")
+    return "\n".join(lines)
+
+
+def main(quick: bool = False) -> dict[str, float]:
+    """Print ns per call of each case and its ratio to sensors off; return the ns per call by case."""
+    res = run(quick)
+    print(table(res))
+    return {name: res[f"navigation_ns_per_call::{name}"] for name in CASES}
 
 
 if __name__ == "__main__":
