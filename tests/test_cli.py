@@ -279,3 +279,15 @@ def test_top_level_help_lists_one_summary_per_command(cli):
     for command in ("reproduce", "run", "certify", "tune", "campaign", "list", "sensitivity"):
         assert command in stdout
     assert "Parameters" not in stdout and "----------" not in stdout  # numpydoc sections stay out of the listing
+
+
+def test_campaign_help_names_every_shipped_campaign():
+    import typing
+
+    from auvtrack.campaign import shipped_campaigns
+    from auvtrack.cli_campaign import campaign_command
+
+    hint = typing.get_type_hints(campaign_command, include_extras=True)["target"]
+    text = " ".join(getattr(m, "help", "") or "" for m in hint.__metadata__)
+    for name in shipped_campaigns():
+        assert name in text, name

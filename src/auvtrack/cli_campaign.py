@@ -31,7 +31,8 @@ def campaign_command(
     target: Annotated[
         str,
         typer.Argument(
-            help="Campaign file (a path, or a shipped name: campaigns/hydrodynamic, campaigns/sea_state), "
+            help="Campaign file (a path, or a shipped name: campaigns/hydrodynamic, campaigns/navigation, "
+            "campaigns/sea_state), "
             "or 'report' followed by a campaign directory.",
             show_default=False,
         ),

@@ -119,7 +119,15 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
             ref_ids[key] = len(stack)
             stack.append(np.asarray(s.reference, dtype=float))
         ref_idx[i] = ref_ids[key]
-    starts = [start_state(s) for s in specs]
+    # the controllers of one run share its plant, start and current: trim once for them (a REMUS trim is a
+    # least-squares solve, tens of ms)
+    trims: dict[tuple, tuple] = {}
+    starts = []
+    for s in specs:
+        key = (id(s.plant), np.asarray(s.x0).tobytes(), id(s.current), id(s.actuators), s.start, s.vehicle_model.name)
+        if key not in trims:
+            trims[key] = start_state(s)
+        starts.append(trims[key])
     return dict(
         model=vm,
         x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
