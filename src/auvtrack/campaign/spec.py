@@ -448,8 +448,9 @@ NOISE_SEED = "noise_seed"  # the result column of each run's seed of the sensors
 
 
 def run_noise_seed(seed: int, run: int) -> int:
-    """The seed of run ``run``'s random sequences (sensor noise, a Gauss-Markov current): 53 bits of
-    ``SeedSequence(seed, spawn_key=(run, crc32("noise_seed")))``, the same for every controller of the run.
+    """The seed of run ``run``'s random sequences (sensor noise, a Gauss-Markov current).
+
+    53 bits of ``SeedSequence(seed, spawn_key=(run, crc32("noise_seed")))``, the same for every controller of the run.
 
     Parameters
     ----------
