@@ -15,7 +15,15 @@ import math
 
 from numba import njit
 
-from auvtrack.guidance.geometry import arc_length, is_arc_length, is_graph, path_offset, path_point, project
+from auvtrack.guidance.geometry import (
+    arc_length,
+    is_arc_length,
+    is_graph,
+    path_offset,
+    path_point,
+    path_slope,
+    project,
+)
 from auvtrack.guidance.pursuit import pursuit_heading
 from auvtrack.guidance.row import (
     GUIDE,
@@ -26,6 +34,7 @@ from auvtrack.guidance.row import (
     PATH_NONE,
     PATH_WAYPOINTS,
     VERTICAL_LOS,
+    VERTICAL_PROFILE,
 )
 from auvtrack.guidance.waypoints import next_segment, segment_errors
 from auvtrack.layout import layout, size
@@ -57,7 +66,7 @@ N_GSTATE = size(GSTATE)
 def guidance_init(g, gs, x, y, psi0):
     """Reset the guidance state ``gs`` (N_GSTATE,) at the start of a run at (x, y) [m] heading ``psi0`` [rad].
 
-    The path parameter starts at the path's start (north x for graph paths) and is projected from there.
+    The path parameter is projected from the path's start (graph paths: it is north x itself).
 
     Parameters
     ----------
@@ -76,10 +85,12 @@ def guidance_init(g, gs, x, y, psi0):
     kind = g[GUIDE.path_kind]
     if kind == PATH_NONE or kind == PATH_WAYPOINTS:
         return
-    start = g[GUIDE.path_x0] if is_graph(kind) else 0.0
-    w = project(g, start, x, y)
+    if is_graph(kind):
+        gs[GSTATE.w], gs[GSTATE.along] = x, x - g[GUIDE.path_x0]
+        return
+    w = project(g, 0.0, x, y)
     gs[GSTATE.w] = w
-    gs[GSTATE.along] = arc_length(g, start, w, 64)
+    gs[GSTATE.along] = arc_length(g, 0.0, w, 64)
 
 
 @njit(cache=True, _nrt=False)
@@ -88,8 +99,9 @@ def track_path(g, gs, x, y, z):
 
     Writes ``w``, ``along``, ``cross``, ``vertical``, ``z_path`` and ``gamma`` of ``gs`` (pi_v positive climbing).
 
-    Graph paths keep the first-order perpendicular ``(y - f(x)) cos(gamma)`` as their cross-track error for the
-    laws (the recorded and scored error on them is the paper's lateral error y - f(x)).
+    The paper's graph paths y = f(x) are parameterised by north: their along-track progress is x - x0 and the laws
+    use the first-order perpendicular ``(y - f(x)) cos(gamma)`` as their cross-track error (the recorded and scored
+    error on them is the paper's lateral error y - f(x), :func:`path_errors`).
 
     Parameters
     ----------
@@ -101,6 +113,7 @@ def track_path(g, gs, x, y, z):
         Vehicle position, north, east and down [m].
     """
     kind = g[GUIDE.path_kind]
+    pi_v = 0.0
     if kind == PATH_WAYPOINTS:
         k = int(gs[GSTATE.segment])
         x_e, y_e, z_p, chi, pi_v, length = segment_errors(g, k, x, y)
@@ -110,19 +123,22 @@ def track_path(g, gs, x, y, z):
         if k_next != k:
             gs[GSTATE.segment] = k_next
             gs[GSTATE.along_base] += length
+    elif is_graph(kind):
+        x0, amp, wl = g[GUIDE.path_x0], g[GUIDE.path_amp], g[GUIDE.path_wl]
+        gamma = math.atan(path_slope(kind, x0, 0.0, amp, wl, x))  # the tangent (direction of increasing x)
+        z_p = g[GUIDE.path_z0]
+        gs[GSTATE.w], gs[GSTATE.along], gs[GSTATE.gamma], gs[GSTATE.z_path] = x, x - x0, gamma, z_p
+        gs[GSTATE.cross] = (y - path_offset(kind, x0, g[GUIDE.path_y0], amp, wl, x)) * math.cos(gamma)
     else:
         w_old = gs[GSTATE.w]
         w = project(g, w_old, x, y)
         px, py, z_p, tx, ty, tz, _, _ = path_point(g, w)
-        if is_graph(kind):
-            gamma = math.atan(ty)  # the path's tangent (direction of increasing x, i.e. northward)
-            e = (y - py) * math.cos(gamma)
-        else:
-            gamma = math.atan2(ty, tx)
-            e = (-(x - px) * ty + (y - py) * tx) / math.sqrt(tx * tx + ty * ty)
+        gamma = math.atan2(ty, tx)
+        speed = math.sqrt(tx * tx + ty * ty)
+        gs[GSTATE.cross] = (-(x - px) * ty + (y - py) * tx) / speed
         gs[GSTATE.along] = w if is_arc_length(kind) else gs[GSTATE.along] + arc_length(g, w_old, w, 1)
-        gs[GSTATE.w], gs[GSTATE.cross], gs[GSTATE.gamma], gs[GSTATE.z_path] = w, e, gamma, z_p
-        pi_v = -math.atan2(tz, math.sqrt(tx * tx + ty * ty))
+        gs[GSTATE.w], gs[GSTATE.gamma], gs[GSTATE.z_path] = w, gamma, z_p
+        pi_v = -math.atan2(tz, speed)
     gs[GSTATE.vertical] = (z - z_p) * math.cos(pi_v)
     return pi_v
 
@@ -151,7 +167,7 @@ def _los_angle(g, gs, e, delta, i_int, i_est, ts):
     return math.atan(e / delta)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, inline="always")
 def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
     """Heading reference [rad] of this sample; the path errors, the 3-D pitch reference and the laws' states in ``gs``.
 
@@ -171,9 +187,9 @@ def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
         Sample time [s] (the ILOS and ALOS states are integrated by forward Euler over it).
     """
     pi_v = 0.0
-    if g[GUIDE.path_kind] != PATH_NONE:
-        pi_v = track_path(g, gs, x, y, z)
     mode = g[GUIDE.mode]
+    if needs_tracking(g):
+        pi_v = track_path(g, gs, x, y, z)
     if mode == GUIDE_PURSUIT:
         psi = pursuit_heading(x, y, x_ref, y_ref, gs[GSTATE.psi_ref], g[GUIDE.min_dist])
     elif mode == GUIDE_LOS or mode == GUIDE_ILOS or mode == GUIDE_ALOS:
@@ -193,6 +209,49 @@ def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
 def has_path(g):
     """The run follows a path (so cross-track errors are defined); ``g`` the guidance row."""
     return g[GUIDE.path_kind] != PATH_NONE
+
+
+@njit(cache=True, inline="always")
+def needs_tracking(g):
+    """The guidance needs :func:`track_path` every sample: a line-of-sight law, the path's depth, or a path other
+    than the paper's graphs (whose errors :func:`path_errors` computes directly, so pursuit on them costs nothing).
+
+    Parameters
+    ----------
+    g : ndarray, shape (N_GUID,)
+        Packed guidance row.
+    """
+    kind = g[GUIDE.path_kind]
+    if kind == PATH_NONE:
+        return False
+    if not is_graph(kind):
+        return True
+    mode = g[GUIDE.mode]
+    return mode == GUIDE_LOS or mode == GUIDE_ILOS or mode == GUIDE_ALOS or g[GUIDE.vertical] != VERTICAL_PROFILE
+
+
+@njit(cache=True, _nrt=False)
+def path_errors(g, gs, x, y, z):
+    """The scored path errors ``(cross-track, vertical-track, along-track)`` [m] of this sample.
+
+    On the paper's graph paths: ``(y - f(x), z - z0, x - x0)`` from the position itself; on the others the
+    guidance state's (after :func:`track_path` of this sample).
+
+    Parameters
+    ----------
+    g : ndarray, shape (N_GUID,)
+        Packed guidance row.
+    gs : ndarray, shape (N_GSTATE,)
+        Guidance state.
+    x, y, z : float
+        Vehicle position, north, east and down [m].
+    """
+    kind = g[GUIDE.path_kind]
+    if is_graph(kind):
+        x0 = g[GUIDE.path_x0]
+        lateral = y - path_offset(kind, x0, g[GUIDE.path_y0], g[GUIDE.path_amp], g[GUIDE.path_wl], x)
+        return lateral, z - g[GUIDE.path_z0], x - x0
+    return gs[GSTATE.cross], gs[GSTATE.vertical], gs[GSTATE.along]
 
 
 @njit(cache=True, inline="always")

@@ -46,7 +46,17 @@ from auvtrack.control.laws import (
 from auvtrack.disturbance.current import CURRENT, body_current, current_ned, current_start, current_step
 from auvtrack.disturbance.waves import WAVE, wave_acceleration, wave_phase_reference
 from auvtrack.fuzzy.compiled import exact_work_size
-from auvtrack.guidance.laws import GSTATE, N_GSTATE, cross_track, guidance_init, has_path, heading_reference, track_path
+from auvtrack.guidance.laws import (
+    GSTATE,
+    N_GSTATE,
+    cross_track,
+    guidance_init,
+    has_path,
+    heading_reference,
+    needs_tracking,
+    path_errors,
+    track_path,
+)
 from auvtrack.guidance.row import GUIDE, VERTICAL_LOS, VERTICAL_PROFILE
 from auvtrack.integrals import abs_interval_integral
 from auvtrack.layout import fields, layout, size
@@ -110,7 +120,7 @@ SIG = layout(
         ("crab_hat", "rad", "ALOS estimate of the crab angle (0 for the other laws)"),
         ("cross_track", "m", "cross-track error to the path, positive to starboard (graph paths: y - f(x))"),
         ("vertical_track", "m", "vertical-track error to the path, positive below it"),
-        ("along_track", "m", "along-track progress: horizontal arc length from the path's start"),
+        ("along_track", "m", "along-track progress: horizontal arc length from the path's start (graph paths: x - x0)"),
         ("nav_x", "m", "north position the controllers saw (the truth without sensors)"),
         ("nav_y", "m", "east position the controllers saw"),
         ("nav_z", "m", "depth the controllers saw"),
@@ -603,7 +613,7 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub,
         psi_ref, z_ref, theta_input = guidance_sample(model, sv, g, gs, ctl, r, ts)
         theta_ref = pitch_reference(model, sv, ctl, cs, bank, z_ref, theta_input, ts, fz)
         z_scored = z_ref
-        if sensing and has_path(g):
+        if sensing and needs_tracking(g):
             track_path(g, gt, x, y, z)
             if g[GUIDE.vertical] != VERTICAL_PROFILE:
                 z_scored = gt[GSTATE.z_path]
@@ -666,9 +676,8 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub,
                 rec_g[row, SIG.crab] = crab_angle(model, s)
                 rec_g[row, SIG.crab_hat] = gs[GSTATE.beta_hat]
                 if has_path(g):
-                    rec_g[row, SIG.cross_track] = xt
-                    rec_g[row, SIG.vertical_track] = gt[GSTATE.vertical]
-                    rec_g[row, SIG.along_track] = gt[GSTATE.along]
+                    rec_g[row, SIG.cross_track], rec_g[row, SIG.vertical_track], rec_g[row, SIG.along_track] = (
+                        path_errors(g, gt, x, y, z))  # fmt: skip
                 sx, sy, sz, _, spsi, _, _, _, _, _ = vehicle_outputs(model, sv)
                 rec_g[row, SIG.nav_x], rec_g[row, SIG.nav_y], rec_g[row, SIG.nav_z], rec_g[row, SIG.nav_psi] = (
                     sx, sy, sz, spsi)  # fmt: skip
