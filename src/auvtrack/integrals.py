@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def abs_interval_integral(a, b, h):
     """Exact integral of ``|e(t)|`` over one interval of length ``h`` [s] where ``e`` goes linearly from a to b.
 

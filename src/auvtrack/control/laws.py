@@ -118,13 +118,13 @@ CS = layout(
 N_CS = size(CS)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def wrap_angle(a):
     """Wrap an angle to (-pi, pi] [rad]."""
     return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _clamp(x, lo, hi):
     return min(max(x, lo), hi)
 

@@ -118,7 +118,7 @@ def standard_normal(state):
     return state, math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def current_ned(c, speed, direction):
     """The current ``(v_n, v_e, v_d)`` in NED [m/s].
 
@@ -170,7 +170,7 @@ def current_step(c, speed, direction, rng, ts):
     return speed, direction, rng
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def body_current(vn, ve, vd, phi, theta, psi):
     """``R(Theta)^T v_c``: the NED current in the body frame (zyx Euler angles), ``(u_c, v_c, w_c)`` [m/s].
 

@@ -41,7 +41,7 @@ from auvtrack.guidance.row import (
 NEWTON_ITERATIONS = 4  # a fixed count, so a run's arithmetic does not depend on a tolerance test
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def path_offset(kind, x0, y0, amplitude, wavelength, x):
     """Lateral position f(x) [m] of a graph path y = f(x) at x [m] (``kind`` a PATH_* code; others give y0).
 
@@ -76,7 +76,7 @@ def path_offset(kind, x0, y0, amplitude, wavelength, x):
     return y0 + amplitude if frac >= 0.5 else y0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def path_slope(kind, x0, y0, amplitude, wavelength, x):
     """df/dx [-] of a graph path at x [m] (a pulse train between its steps: 0).
 
@@ -99,7 +99,7 @@ def path_slope(kind, x0, y0, amplitude, wavelength, x):
     return amplitude * k * math.cos(k * (x - x0))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def is_graph(kind):
     """The path is a graph y = f(x) along north (sinusoid, pulse train), parameterised by x.
 
@@ -246,7 +246,7 @@ def speed_along(g, w):
     return math.sqrt(tx * tx + ty * ty)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def is_arc_length(kind):
     """The path's parameter is its horizontal arc length (line, circle, helix, lawnmower).
 

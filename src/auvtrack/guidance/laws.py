@@ -205,13 +205,13 @@ def heading_reference(g, gs, x, y, z, x_ref, y_ref, psi_input, ts):
     return psi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def has_path(g):
     """The run follows a path (so cross-track errors are defined); ``g`` the guidance row."""
     return g[GUIDE.path_kind] != PATH_NONE
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def needs_tracking(g):
     """The guidance needs :func:`track_path` every sample: a line-of-sight law, the path's depth, or a path other
     than the paper's graphs (whose errors :func:`path_errors` computes directly, so pursuit on them costs nothing).
@@ -254,7 +254,7 @@ def path_errors(g, gs, x, y, z):
     return gs[GSTATE.cross], gs[GSTATE.vertical], gs[GSTATE.along]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def cross_track(g, gs, x, y):
     """The scored cross-track error [m]: y - f(x) on the paper's graph paths, else the guidance's perpendicular one.
 

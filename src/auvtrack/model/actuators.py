@@ -214,7 +214,7 @@ class FinActuatorConfig(Config):
 Actuators = ActuatorConfig | FinActuatorConfig
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def plane_gain(a, u):
     """Pitch moment per radian of plane angle at surge speed ``u`` [N m/rad].
 
@@ -235,12 +235,12 @@ def plane_gain(a, u):
     return a[ACT.plane_k]  # constant map; direct (fins): the command is the angle, plane_k = 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _clamp(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _move(actual, target, lag, rate, ts):
     """One sample of lag + rate limit from ``actual`` toward ``target``."""
     step = target - actual

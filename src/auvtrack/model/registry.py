@@ -104,7 +104,7 @@ def vehicle_rhs(model, s, tau_u, tau_q, tau_r, p, out):
         paper5dof.rhs(s, tau_u, tau_q, tau_r, p, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def vehicle_outputs(model, s):
     """The autopilot's view ``(x, y, z, theta, psi, u, v, w, q, r)`` [m, rad, m/s, rad/s] of a model's state.
 
@@ -122,7 +122,7 @@ def vehicle_outputs(model, s):
     return paper5dof.outputs(s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def surge_sway_rows(model):
     """State rows of the surge and sway velocities of model ``model`` (where body accelerations enter)."""
     if model == MODEL_HORIZONTAL3:
@@ -132,7 +132,7 @@ def surge_sway_rows(model):
     return paper5dof.STATE.u, paper5dof.STATE.v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def current_rows(model):
     """State rows ``(x, y, z, u, v, w)`` of model ``model`` (-1 where it has none): where a current enters."""
     if model == MODEL_HORIZONTAL3:
@@ -175,7 +175,7 @@ def vehicle_with_view(model, s, view, out):
             out[i] = view[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def vehicle_attitude(model, s):
     """``(phi, theta, psi, p, q, r)`` [rad, rad/s] of a model's state: the attitude and the body frame's rotation.
 

@@ -204,6 +204,11 @@ def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
 # and the fuzzy bank alone is ~100 words, so the calls cost ~40 % of one thread's throughput (measured on the
 # comprehensive FAPID batch, one thread: 2.4e6 steps/s with the calls, 3.3e6 inlined). ``_rhs`` stays a call: inlined
 # at the four RK4 stages it gained nothing measurable and cost ~5 s of cold compile (numba's IR inlining is slow).
+# Small helpers with few array arguments (vehicle_outputs, wrap_angle, _clamp, plane_gain, current_ned, the path
+# predicates...) are plain ``_nrt=False`` calls: LLVM inlines them after numba links the modules, so the per-step
+# time is the same (1000 s comprehensive FAPID run 32.6 vs 32.5-32.8 ms), while inlining them in numba's IR at
+# every site cost 6.5 s of cold compile (54.2 -> 47.7 s to the first run). Keep ``inline="always"`` for what LLVM
+# will not inline (large bodies, the fuzzy bank's ~100-word argument): the fuzzy helpers as calls doubled the step.
 @njit(cache=True, _nrt=False, inline="always")
 def rk4_step(model, t, s, h, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, k1, k2, k3, k4, tmp, rel):
     """One classical RK4 step of size h [s] of the model (with the disturbance), inputs held, ``s`` in place.
@@ -249,12 +254,12 @@ def rk4_step(model, t, s, h, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, k1, k
         s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _clamp(x, lo, hi):
     return min(max(x, lo), hi)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def diverged(model, s):
     """The state left the physical bounds (non-finite, speed, pitch or rates beyond the limits above).
 
@@ -497,7 +502,7 @@ def plant_sample(model, s, p, d, cu, t, ts, n_sub, tau_u, tau_q, tau_r, wave_t0,
 _NOT_OWNED = (False, False, False)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _view_into(model, s, out):
     """Write the autopilot view of state ``s`` into ``out`` (N_VIEW,)."""
     out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9] = vehicle_outputs(model, s)
