@@ -145,3 +145,17 @@ def test_heading_noise_is_what_the_controllers_see_without_an_estimator():
     n = len(e)
     assert abs(e.mean()) < 5.0 / math.sqrt(n)  # 5 sigma of the mean of n unit-variance draws
     assert e.std() == pytest.approx(1.0, abs=5.0 * math.sqrt(0.5 / n))  # 5 sigma of the sample std
+
+
+def test_gym_refuses_sensors_and_the_c_export_checks_its_code_on_the_true_state():
+    from auvtrack.export.closed_loop import export_run
+    from auvtrack.gym import make
+
+    with pytest.raises(ConfigError) as exc:
+        make("remus100/lawnmower_noisy", controlled=["heading"])
+    assert exc.value.field == "sensors.enabled"
+
+    class _Export:  # the two attributes export_run reads
+        family, autopilot = "PID", load_scenario("remus100/lawnmower").autopilot("PID")
+
+    assert not export_run(_Export(), "remus100/lawnmower_noisy").sensors.enabled

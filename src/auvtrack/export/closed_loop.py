@@ -51,6 +51,9 @@ class LoopTrajectory:
 def export_run(export: CExport, scenario: Any):
     """The :class:`~auvtrack.sim.runner.RunSpec` the kernel runs to reproduce ``export`` (its autopilot).
 
+    Sensors are off in it, whatever the scenario says: the self-check compares the controller's code, on the true
+    state, in both closed loops.
+
     Parameters
     ----------
     export : CExport
@@ -62,11 +65,14 @@ def export_run(export: CExport, scenario: Any):
     -------
     RunSpec
     """
+    from auvtrack.navigation.config import Sensors
     from auvtrack.scenarios import load_scenario
     from auvtrack.sim.build import scenario_runs
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
-    return replace(scenario_runs(sc, [export.family], check_stability=False)[0], autopilot=export.autopilot)
+    # the parity check is of the controller's code: both closed loops see the true state (sensors off)
+    return replace(scenario_runs(sc, [export.family], check_stability=False)[0], autopilot=export.autopilot,
+                   sensors=Sensors())  # fmt: skip
 
 
 def kernel_trajectory(export: CExport, scenario: Any) -> LoopTrajectory:

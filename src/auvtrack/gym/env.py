@@ -204,6 +204,9 @@ def build_setup(
     vm = vehicle_model(sc.vehicle.model)
     if "z" not in vm.state_names and ({"depth", "pitch"} & set(names)):
         raise ConfigError("controlled", list(names), f"the vehicle model {vm.name} has no depth or pitch")
+    if sc.sensors.enabled:  # the observation is built from the true state (see the observation table)
+        raise ConfigError("sensors.enabled", True, "the Gymnasium environment observes the true state: switch "
+                          "[sensors] off (sensor noise in the observation is not implemented)")  # fmt: skip
     spec = scenario_runs(sc, [controller], check_stability=False)[0]
     arrays = pack_runs([spec])
     ctl = arrays["ctl"][0]
