@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import settings
 
 # CI runs on two shared, noisy cores: no per-example deadline, and a fixed example sequence so that a red run can be
@@ -61,3 +62,27 @@ def rk4_integrate(s0, tau, p, h, n_steps, record=False):
         if record:
             traj[i + 1] = s
     return traj if record else s
+
+
+@pytest.fixture
+def cli(monkeypatch, capsys, tmp_path):
+    """Run ``auvtrack ARGS`` in-process in an empty working directory; returns (exit code, stdout, stderr).
+
+    ``cli.cwd`` is that directory.
+    """
+    from auvtrack.cli import main
+
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+
+    def call(*args):
+        monkeypatch.setattr(sys, "argv", ["auvtrack", *map(str, args)])
+        with pytest.raises(SystemExit) as info:
+            main()
+        out = capsys.readouterr()
+        code = info.value.code
+        return (0 if code is None else code), out.out, out.err
+
+    call.cwd = cwd
+    return call

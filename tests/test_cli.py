@@ -17,29 +17,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from auvtrack.cli import main
 from auvtrack.scenarios.loader import load_scenario
 
 SHIPPED = Path(str(resources.files("auvtrack.scenarios").joinpath("paper", "horizontal.toml")))
-
-
-@pytest.fixture
-def cli(monkeypatch, capsys, tmp_path):
-    """Run ``auvtrack ARGS`` in-process in an empty working directory; returns (exit code, stdout, stderr)."""
-    cwd = tmp_path / "cwd"
-    cwd.mkdir()
-    monkeypatch.chdir(cwd)
-
-    def call(*args: str):
-        monkeypatch.setattr(sys, "argv", ["auvtrack", *map(str, args)])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out = capsys.readouterr()
-        code = info.value.code
-        return (0 if code is None else code), out.out, out.err
-
-    call.cwd = cwd
-    return call
 
 
 def _files(path: Path) -> list[str]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import re
-import sys
 import tempfile
 from functools import cache
 from pathlib import Path
@@ -159,20 +158,6 @@ def test_the_depth_loop_of_a_dffl_autopilot_can_be_exported():
 
 
 # --- the command ------------------------------------------------------------------------------------------------
-
-
-@pytest.fixture
-def cli(monkeypatch, capsys):
-    from auvtrack.cli import main
-
-    def call(*args):
-        monkeypatch.setattr(sys, "argv", ["auvtrack", *map(str, args)])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out = capsys.readouterr()
-        return (0 if info.value.code is None else info.value.code), out.out, out.err
-
-    return call
 
 
 def test_export_c_writes_code_readme_and_footprint(cli, tmp_path):

@@ -11,7 +11,6 @@ import json
 import os
 import re
 import shutil
-import sys
 from importlib import resources
 from pathlib import Path
 
@@ -20,30 +19,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from auvtrack.cli import main
 from auvtrack.errors import ConfigError
 from auvtrack.scenarios.loader import load_scenario
 
 PAPER = Path(str(resources.files("auvtrack.scenarios").joinpath("paper")))
-
-
-@pytest.fixture
-def cli(monkeypatch, capsys, tmp_path):
-    """Run ``auvtrack ARGS`` in-process in an empty working directory; returns (exit code, stdout, stderr)."""
-    cwd = tmp_path / "cwd"
-    cwd.mkdir()
-    monkeypatch.chdir(cwd)
-
-    def call(*args):
-        monkeypatch.setattr(sys, "argv", ["auvtrack", *map(str, args)])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out = capsys.readouterr()
-        code = info.value.code
-        return (0 if code is None else code), out.out, out.err
-
-    call.cwd = cwd
-    return call
 
 
 def _files(path: Path) -> list[str]:

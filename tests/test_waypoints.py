@@ -8,14 +8,12 @@ steady crab angle of a vehicle holding a straight course in a current (solved wi
 from __future__ import annotations
 
 import math
-import sys
 from importlib import resources
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from auvtrack.cli import main
 from auvtrack.errors import ConfigError
 from auvtrack.guidance.config import Guidance
 from auvtrack.guidance.laws import GSTATE, N_GSTATE, track_path
@@ -166,24 +164,6 @@ def test_switch_radius_must_be_shorter_than_the_shortest_segment():
     msg = str(info.value)
     assert msg.startswith("guidance.switch_radius") and "100" in msg
     scenario_from_dict(_scenario(path, {"mode": "los", "switch_radius": 99.5}, 10.0))  # just shorter: fine
-
-
-@pytest.fixture
-def cli(monkeypatch, capsys, tmp_path):
-    """Run ``auvtrack ARGS`` in-process in an empty working directory; returns (exit code, stdout, stderr)."""
-    cwd = tmp_path / "cwd"
-    cwd.mkdir()
-    monkeypatch.chdir(cwd)
-
-    def call(*args):
-        monkeypatch.setattr(sys, "argv", ["auvtrack", *map(str, args)])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out = capsys.readouterr()
-        return (0 if info.value.code is None else info.value.code), out.out, out.err
-
-    call.cwd = cwd
-    return call
 
 
 SHIPPED_WP = "waypoints = [[0, 0, 0], [-20, 200, 10],"

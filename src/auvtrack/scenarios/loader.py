@@ -294,17 +294,6 @@ def merge_controller_library(data: Mapping[str, Any]) -> dict[str, Any]:
     return data
 
 
-def _deep_merge(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
-    """``base`` with ``top`` merged over it: tables merge key by key, everything else (lists too) is replaced."""
-    out = copy.deepcopy(dict(base))
-    for key, value in top.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
 def resolve_extends(data: Mapping[str, Any], chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """Raw scenario data with the scenario it ``extends`` (a file or shipped name) merged under it.
 
@@ -326,7 +315,7 @@ def resolve_extends(data: Mapping[str, Any], chain: tuple[Path, ...] = ()) -> di
     if not isinstance(source, str):
         raise ConfigError("extends", source, "must be a string (a scenario file or shipped name)")
     base, _, real = _read_in_chain(source, "extends", chain)
-    return _deep_merge(resolve_extends(base, (*chain, real)), data)
+    return _merge(resolve_extends(base, (*chain, real)), data)
 
 
 def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
