@@ -92,6 +92,22 @@ def _uses_fuzzy(autopilot: Autopilot) -> bool:
     return any(spec.type in ("FAPID", "FLC") for spec in autopilot.loops().values())
 
 
+def _stack_rows(specs: Sequence[RunSpec], configs, pack) -> np.ndarray:
+    """``np.stack([pack(s) for s in specs])``, packing each distinct set of config objects only once.
+
+    By identity: the runs of a batch share them, and packing is Python work (~10 us a row) that a 100,000-run batch
+    would otherwise repeat.
+    """
+    rows: dict[tuple[int, ...], np.ndarray] = {}
+    out = []
+    for s in specs:
+        key = tuple(id(c) for c in configs(s))
+        if key not in rows:
+            rows[key] = pack(s)
+        out.append(rows[key])
+    return np.stack(out)
+
+
 def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
     """The kernel arrays for a list of runs (references deduplicated by identity)."""
     if not specs:
@@ -143,9 +159,9 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
         bank=bank,
         refs=np.stack(stack),
         ref_idx=ref_idx,
-        dist=np.stack([s.waves.pack() for s in specs]),
-        cur=np.stack([s.current.pack() for s in specs]),
-        guid=np.stack([s.guidance.pack(s.path) for s in specs]),
+        dist=_stack_rows(specs, lambda s: (s.waves,), lambda s: s.waves.pack()),
+        cur=_stack_rows(specs, lambda s: (s.current,), lambda s: s.current.pack()),
+        guid=_stack_rows(specs, lambda s: (s.guidance, s.path), lambda s: s.guidance.pack(s.path)),
         sensors=tuple(s.sensors for s in specs),  # packed by run_packed: their periods count the sample time
     )
 
@@ -182,7 +198,11 @@ def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
         raise ValueError(f"references have {arrays['refs'].shape[1]} samples, need {n_steps}")
     n_rec = math.ceil(n_steps / sim.record_every) if record else 0
     n_x = arrays["x0"].shape[1]
-    nav = np.stack([c.pack(sim.sample_time) for c in arrays["sensors"]])
+    packed: dict[int, np.ndarray] = {}  # the runs of a batch mostly share their sensors
+    for c in arrays["sensors"]:
+        if id(c) not in packed:
+            packed[id(c)] = c.pack(sim.sample_time)
+    nav = np.stack([packed[id(c)] for c in arrays["sensors"]])
     rec_s = np.zeros((n, n_rec, n_x))
     rec_g = np.zeros((n, n_rec, N_SIG))
     acc = np.zeros((n, N_ACC))
