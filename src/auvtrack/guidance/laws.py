@@ -213,8 +213,10 @@ def has_path(g):
 
 @njit(cache=True, _nrt=False)
 def needs_tracking(g):
-    """The guidance needs :func:`track_path` every sample: a line-of-sight law, the path's depth, or a path other
-    than the paper's graphs (whose errors :func:`path_errors` computes directly, so pursuit on them costs nothing).
+    """The guidance needs :func:`track_path` every sample.
+
+    It does for a line-of-sight law, the path's depth, or a path other than the paper's graphs (whose errors
+    :func:`path_errors` computes directly, so pursuit on them costs nothing).
 
     Parameters
     ----------
