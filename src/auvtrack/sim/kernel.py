@@ -18,6 +18,11 @@ signals ``tau_u, tau_q, tau_r`` carry them in those units. An ocean current (a p
 named layout (:mod:`auvtrack.layout`): :data:`LOOP`, :data:`REF`, :data:`SIG`, :data:`ACC` here, ``CP``/``CS``
 in :mod:`auvtrack.control.laws`, ``VP``, ``ACT``, ``WAVE``, ``GUIDE`` beside their configs.
 
+Guidance (:func:`guidance_sample`: pursuit, LOS, ILOS, ALOS and their 3-D forms on the path library) runs first in
+each sample. With sensors on (a packed :class:`~auvtrack.navigation.Sensors` per run), guidance and controllers
+see the navigation's view of the state (measurements or the EKF's estimate); every score and recorded error is
+the truth's. With sensors off nothing of it is computed.
+
 Loops (rows of ``ctl``): 0 speed (u_ref - u -> tau_u), 1 depth outer (z_ref - z -> theta_ref, sign -1 so that a
 deeper reference pitches the nose down), 2 pitch inner (theta_ref - theta -> tau_q via the stern plane),
 3 heading (wrap(psi_ref - psi) -> tau_r). A loop of type ``off`` gives zero (for the depth loop: theta_ref is taken
