@@ -146,6 +146,28 @@ def current_rows(model):
 
 
 @njit(cache=True, _nrt=False)
+def ground_velocity(model, s):
+    """Horizontal velocity over ground ``(x', y')`` [m/s]: the first two rows of the model's own J(eta) nu.
+
+    Parameters
+    ----------
+    model : int
+        A ``MODEL_*`` code.
+    s : ndarray, shape (n_states,)
+        State of the model (its velocities are over ground).
+    """
+    # one return per branch: the kinematics of the models are tuples of different lengths
+    if model == MODEL_HORIZONTAL3:
+        k3 = horizontal3dof.kinematics(s)
+        return k3[0], k3[1]
+    if model == MODEL_REMUS100:
+        k6 = remus100.kinematics(s)
+        return k6[0], k6[1]
+    k5 = paper5dof.kinematics(s)
+    return k5[0], k5[1]
+
+
+@njit(cache=True, _nrt=False)
 def vehicle_with_view(model, s, view, out):
     """``out`` = the state ``s`` with its autopilot-view entries replaced by ``view``.
 

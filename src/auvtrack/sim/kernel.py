@@ -68,6 +68,7 @@ from auvtrack.layout import fields, layout, size
 from auvtrack.model.actuators import ACT, actuator_step, plane_gain
 from auvtrack.model.registry import (
     current_rows,
+    ground_velocity,
     surge_sway_rows,
     vehicle_attitude,
     vehicle_outputs,
@@ -286,8 +287,8 @@ def diverged(model, s):
 def crab_angle(model, s):
     """Crab angle [rad]: the course over ground minus the heading, wrapped (0 at rest).
 
-    The course is the direction of the horizontal ground velocity, the first two rows of R(Theta) nu (zyx Euler
-    angles; the 5-DOF and 3-DOF models have no roll).
+    The course is the direction of the model's horizontal ground velocity, from its own kinematics
+    (:func:`~auvtrack.model.registry.ground_velocity`).
 
     Parameters
     ----------
@@ -296,15 +297,10 @@ def crab_angle(model, s):
     s : ndarray, shape (n_states,)
         The model's state (its velocities are over ground).
     """
-    phi, theta, psi, _, _, _ = vehicle_attitude(model, s)
-    _, _, _, _, _, u, v, w, _, _ = vehicle_outputs(model, s)
-    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
-    xd = u * cp * ct + v * (cp * st * sf - sp * cf) + w * (sp * sf + cp * cf * st)
-    yd = u * sp * ct + v * (cf * cp + sf * st * sp) + w * (st * sp * cf - cp * sf)
+    xd, yd = ground_velocity(model, s)
     if xd == 0.0 and yd == 0.0:
         return 0.0
-    return wrap_angle(math.atan2(yd, xd) - psi)
+    return wrap_angle(math.atan2(yd, xd) - vehicle_outputs(model, s)[4])
 
 
 INNER_LOOPS = (LOOP.speed, LOOP.pitch, LOOP.heading)  # the loops actuator 0, 1, 2 serves
