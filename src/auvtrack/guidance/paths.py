@@ -126,8 +126,7 @@ class Path(Config):
         if self.kind == "waypoints":
             if len(self.waypoints) < 2:
                 raise ConfigError("waypoints", self.waypoints, "a waypoint path needs at least two waypoints")
-            pts = self.waypoint_array()
-            gaps = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+            gaps = self.segment_lengths()
             if np.any(gaps <= 0.0):
                 i = int(np.argmin(gaps))
                 raise ConfigError("waypoints", self.waypoints[i + 1], f"waypoint {i + 1} repeats waypoint {i} in x, y")
@@ -138,6 +137,10 @@ class Path(Config):
     def waypoint_array(self) -> np.ndarray:
         """The waypoints as an (n, 3) array [m] (a missing depth is ``z0``)."""
         return np.array([[p[0], p[1], p[2] if len(p) == 3 else self.z0] for p in self.waypoints], dtype=float)
+
+    def segment_lengths(self) -> np.ndarray:
+        """Horizontal lengths [m] of the segments between consecutive waypoints, shape (n - 1,)."""
+        return np.hypot(*np.diff(self.waypoint_array()[:, :2], axis=0).T)
 
     def pack_into(self, g: np.ndarray) -> None:
         """Write this path's fields of the kernel's guidance row ``g`` (:data:`~auvtrack.guidance.row.GUIDE`)."""
@@ -178,8 +181,7 @@ class Path(Config):
         """
         s = np.asarray(s, dtype=float)
         if self.kind == "waypoints":
-            pts = self.waypoint_array()
-            seg = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+            pts, seg = self.waypoint_array(), self.segment_lengths()
             cum = np.concatenate([[0.0], np.cumsum(seg)])
             k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
             frac = (s - cum[k]) / seg[k]

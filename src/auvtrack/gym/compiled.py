@@ -203,7 +203,7 @@ def _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, cu, action,
     owned = (task[TASK.action_of + INNER_LOOPS[0]] >= 0, task[TASK.action_of + INNER_LOOPS[1]] >= 0,
              task[TASK.action_of + INNER_LOOPS[2]] >= 0)  # fmt: skip
     cur_speed, cur_dir = es[ES.cur_speed], es[ES.cur_dir]
-    tau_u, tau_q, tau_r, _, _, _, _ = control_sample(
+    tau_u, tau_q, tau_r, _ = control_sample(
         model, s, s, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, es[ES.psi_ref], ts, act,
         achievable, cmds, owned, jd >= 0,
     )  # fmt: skip

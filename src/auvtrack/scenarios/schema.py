@@ -279,8 +279,7 @@ class Scenario(Config):
                 raise ConfigError("loops", self.loops, "guidance.vertical = 'los' gives the pitch reference itself: "
                                   "run the pitch loop and not the depth loop")  # fmt: skip
         if path is not None and path.kind == "waypoints":
-            pts = path.waypoint_array()
-            shortest = float(np.min(np.hypot(*np.diff(pts[:, :2], axis=0).T)))
+            shortest = float(np.min(path.segment_lengths()))
             if g.switch_radius >= shortest:
                 raise ConfigError("guidance.switch_radius", g.switch_radius,
                                   f"must be shorter than the shortest segment ({shortest:g} m)")  # fmt: skip

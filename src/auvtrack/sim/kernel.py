@@ -388,11 +388,11 @@ def pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz):
 @njit(cache=True, _nrt=False, inline="always")
 def control_sample(model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, u_ref, theta_ref, psi_ref, ts, act,
                    achievable, cmds, owned, depth_owned):  # fmt: skip
-    """Inner loops -> actuators -> anti-windup for one sample; returns (tau_u, tau_q, tau_r, flow speed, errors).
+    """Inner loops -> actuators -> anti-windup for one sample; returns (tau_u, tau_q, tau_r, flow speed).
 
     ``cmds[j]`` holds the given command of an ``owned[j]`` inner loop (actuator j serves ``INNER_LOOPS[j]``) and
     receives the others'; ``depth_owned`` skips the depth loop's integrator update (its output came from outside).
-    The errors returned are ``(u_ref - u, theta_ref - theta, wrap(psi_ref - psi))``.
+    The loops' errors are those of the state the controllers see (``sv``); callers score the truth's.
 
     Parameters
     ----------
@@ -455,7 +455,7 @@ def control_sample(model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_di
             loop_update(ctl[lp], cs[lp], achievable[j], ts)
     if not depth_owned and ctl[LOOP.depth, CP.type] != CT_OFF:
         loop_update(ctl[LOOP.depth], cs[LOOP.depth], theta_ref, ts)
-    return tau_u, tau_q, tau_r, u_flow, e_speed, e_pitch, e_head
+    return tau_u, tau_q, tau_r, u_flow
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -623,7 +623,7 @@ def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub,
             track_path(g, gt, x, y, z)
             if g[GUIDE.vertical] != VERTICAL_PROFILE:
                 z_scored = gt[GSTATE.z_path]
-        tau_u, tau_q, tau_r, u_flow, _, _, _ = control_sample(
+        tau_u, tau_q, tau_r, u_flow = control_sample(
             model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts, act,
             achievable, cmds, _NOT_OWNED, False,
         )  # fmt: skip

@@ -92,20 +92,21 @@ def _uses_fuzzy(autopilot: Autopilot) -> bool:
     return any(spec.type in ("FAPID", "FLC") for spec in autopilot.loops().values())
 
 
-def _stack_rows(specs: Sequence[RunSpec], configs, pack) -> np.ndarray:
-    """``np.stack([pack(s) for s in specs])``, packing each distinct set of config objects only once.
+def _once_each(items: Sequence[Any], key, make) -> list[Any]:
+    """``[make(x) for x in items]``, calling ``make`` once per distinct ``key(x)``.
 
-    By identity: the runs of a batch share them, and packing is Python work (~10 us a row) that a 100,000-run batch
-    would otherwise repeat.
+    The runs of a batch share their configs (the controllers of a run its plant, start and current; every run its
+    waves, guidance and sensors), and trimming (tens of ms for the REMUS) and packing (~10 us a row) are Python
+    work that a 100,000-run batch would otherwise repeat. Keys built from ``id`` hold while ``items`` is alive.
     """
-    rows: dict[tuple[int, ...], np.ndarray] = {}
+    done: dict[Any, Any] = {}
     out = []
-    for s in specs:
-        key = tuple(id(c) for c in configs(s))
-        if key not in rows:
-            rows[key] = pack(s)
-        out.append(rows[key])
-    return np.stack(out)
+    for x in items:
+        k = key(x)
+        if k not in done:
+            done[k] = make(x)
+        out.append(done[k])
+    return out
 
 
 def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
@@ -135,15 +136,18 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
             ref_ids[key] = len(stack)
             stack.append(np.asarray(s.reference, dtype=float))
         ref_idx[i] = ref_ids[key]
-    # the controllers of one run share its plant, start and current: trim once for them (a REMUS trim is a
-    # least-squares solve, tens of ms)
-    trims: dict[tuple, tuple] = {}
-    starts = []
-    for s in specs:
-        key = (id(s.plant), np.asarray(s.x0).tobytes(), id(s.current), id(s.actuators), s.start, s.vehicle_model.name)
-        if key not in trims:
-            trims[key] = start_state(s)
-        starts.append(trims[key])
+    starts = _once_each(
+        specs,
+        lambda s: (
+            id(s.plant),
+            np.asarray(s.x0).tobytes(),
+            id(s.current),
+            id(s.actuators),
+            s.start,
+            s.vehicle_model.name,
+        ),
+        start_state,
+    )
     return dict(
         model=vm,
         x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
@@ -159,9 +163,9 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
         bank=bank,
         refs=np.stack(stack),
         ref_idx=ref_idx,
-        dist=_stack_rows(specs, lambda s: (s.waves,), lambda s: s.waves.pack()),
-        cur=_stack_rows(specs, lambda s: (s.current,), lambda s: s.current.pack()),
-        guid=_stack_rows(specs, lambda s: (s.guidance, s.path), lambda s: s.guidance.pack(s.path)),
+        dist=np.stack(_once_each(specs, lambda s: id(s.waves), lambda s: s.waves.pack())),
+        cur=np.stack(_once_each(specs, lambda s: id(s.current), lambda s: s.current.pack())),
+        guid=np.stack(_once_each(specs, lambda s: (id(s.guidance), id(s.path)), lambda s: s.guidance.pack(s.path))),
         sensors=tuple(s.sensors for s in specs),  # packed by run_packed: their periods count the sample time
     )
 
@@ -198,11 +202,7 @@ def run_packed(arrays: dict[str, Any], sim: Simulation, record: bool = True):
         raise ValueError(f"references have {arrays['refs'].shape[1]} samples, need {n_steps}")
     n_rec = math.ceil(n_steps / sim.record_every) if record else 0
     n_x = arrays["x0"].shape[1]
-    packed: dict[int, np.ndarray] = {}  # the runs of a batch mostly share their sensors
-    for c in arrays["sensors"]:
-        if id(c) not in packed:
-            packed[id(c)] = c.pack(sim.sample_time)
-    nav = np.stack([packed[id(c)] for c in arrays["sensors"]])
+    nav = np.stack(_once_each(arrays["sensors"], id, lambda c: c.pack(sim.sample_time)))
     rec_s = np.zeros((n, n_rec, n_x))
     rec_g = np.zeros((n, n_rec, N_SIG))
     acc = np.zeros((n, N_ACC))
