@@ -66,3 +66,11 @@ def test_numba_reads_fields_by_name():
 def test_c_enums_give_the_same_indices():
     text = c_enums(DEMO, "D_", "N_DEMO")
     assert text == "enum { D_A = 0, D_SPAN = 1, D_B = 4, N_DEMO = 5 };\n"
+
+
+def test_the_navigation_view_is_laid_out_as_the_5dof_state():
+    # the EKF evaluates its process model with the 5-DOF model's own kinematics on the view
+    from auvtrack.model.paper5dof import STATE
+    from auvtrack.navigation.layouts import VIEW
+
+    assert VIEW._fields == STATE._fields

@@ -37,6 +37,7 @@ import math
 from numba import njit
 
 from auvtrack.control.laws import wrap_angle
+from auvtrack.model import paper5dof
 from auvtrack.navigation.layouts import N_VIEW, NAV, NAVSTATE, VIEW
 
 R_FLOOR = 1e-12
@@ -67,15 +68,12 @@ def ekf_predict(nav, ns, ts):
         Sample time [s].
     """
     th, ps = ns[_X + VIEW.theta], ns[_X + VIEW.psi]
-    u, v, w = ns[_X + VIEW.u], ns[_X + VIEW.v], ns[_X + VIEW.w]
-    q, r = ns[_X + VIEW.q], ns[_X + VIEW.r]
+    u, w = ns[_X + VIEW.u], ns[_X + VIEW.w]
     cth, sth = math.cos(th), math.sin(th)
     cps, sps = math.cos(ps), math.sin(ps)
-    xd = u * cps * cth - v * sps + w * cps * sth
-    yd = u * sps * cth + v * cps + w * sps * sth
-    zd = -u * sth + w * cth
+    # f of the view: the view is laid out as the 5-DOF model's state, so its kinematics J(eta) nu are that model's
+    xd, yd, zd, thd, psd = paper5dof.kinematics(ns[_X : _X + _N])
     sec = 1.0 / cth
-    psd = r * sec
 
     # G = F - I = ts df/dx, its 16 non-zeros (row, column of the view)
     g03, g04, g05, g06, g07 = ts * (-u * cps * sth + w * cps * cth), -ts * yd, ts * cps * cth, -ts * sps, ts * cps * sth
@@ -87,7 +85,7 @@ def ekf_predict(nav, ns, ts):
     ns[_X + VIEW.x] += ts * xd
     ns[_X + VIEW.y] += ts * yd
     ns[_X + VIEW.z] += ts * zd
-    ns[_X + VIEW.theta] = th + ts * q
+    ns[_X + VIEW.theta] = th + ts * thd
     ns[_X + VIEW.psi] = ps + ts * psd
 
     # A = F P: rows 0..4 change; each column's old entries of rows 3..9 are read before rows 3 and 4 are written
