@@ -29,7 +29,7 @@ from auvtrack.model.interface import VehicleModel
 from auvtrack.model.params import VehicleParams, make_vehicle, paper_auv
 from auvtrack.model.registry import PAPER_5DOF, vehicle_model
 from auvtrack.model.remus_params import Remus100Params, make_remus100, remus100
-from auvtrack.navigation.config import Sensors
+from auvtrack.navigation.config import CHANNELS, Sensors
 from auvtrack.sim.config import Simulation
 
 # composed here, declared beside their code; importable from this module as before
@@ -263,7 +263,8 @@ class Scenario(Config):
             raise ConfigError("guidance.mode", self.guidance.mode, "line-of-sight guidance needs a path with a "
                               "tangent everywhere, not a pulse train")  # fmt: skip
         self._check_vertical_guidance()
-        self.sensors.pack(self.simulation.sample_time)  # a channel faster than the controller: named here
+        for channel in CHANNELS:  # a channel faster than the controller is named here, not when the runs pack
+            self.sensors.period(channel, self.simulation.sample_time)
         if self.metric in ("cross_track", "position", "tracking_3d") and self.reference.path is None:
             raise ConfigError("metric", self.metric, "needs reference.path")
         return self
