@@ -50,9 +50,12 @@ def profile(scenario: str = "paper/speed", top: int = 20) -> dict:
         exclusive[name] = exclusive.get(name, 0.0) + t - start - children
         if stack:
             stack[-1][2] += t - start
+    per_model = {f"batch_loop[model {m}]": fn for m, fn in kernel._BATCH_LOOPS.items()}
+    per_model |= {f"_rhs[model {m}]": fn for m, fn in kernel._RHS_BY_MODEL.items()}
     llvm = {
-        fn.py_func.__name__: sum(c.metadata.get("timers", {}).get("llvm_lock", 0.0) for c in fn.overloads.values())
-        for fn in (kernel.run_batch, kernel.simulate_one, kernel._simulate_core)
+        name: sum(c.metadata.get("timers", {}).get("llvm_lock", 0.0) for c in fn.overloads.values())
+        for name, fn in per_model.items()
+        if fn.overloads  # the copies of the run's model
     }
     ranked = sorted(exclusive, key=exclusive.get, reverse=True)[:top]
     return {"total_s": total, "functions": [(n, exclusive[n], inclusive[n]) for n in ranked], "llvm_s": llvm}

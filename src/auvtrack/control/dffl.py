@@ -10,6 +10,9 @@ The inverse ``tau = M a + C(nu) nu + D(nu) nu + g(eta)`` is the vehicle model's 
 (:func:`auvtrack.model.registry.input_for_acceleration`), composed of the same terms as its right-hand side.
 Reference rates come from :func:`auvtrack.control.laws.reference_rates` (zero for constant references). The
 yaw channel linearises ``psi'' = r'/cos(theta) + r q sin(theta)/cos(theta)^2``.
+
+The laws are inlined where they are used: in the kernel, compiled per vehicle model, the model's code is then a
+constant and only that model's inverse is compiled.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from auvtrack.control.laws import CP, wrap_angle
 from auvtrack.model.registry import input_for_acceleration, vehicle_outputs
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dffl_surge(model, cp, p, s, u_ref, u_ref_dot):
     """Thrust [N] that makes the model's surge error obey e' + k e = 0.
 
@@ -50,7 +53,7 @@ def dffl_surge(model, cp, p, s, u_ref, u_ref_dot):
     return input_for_acceleration(model, s, p, 0, u_ref_dot + cp[CP.df1] * (u_ref - u))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dffl_pitch(model, cp, p, s, th_ref, th_ref_dot, th_ref_ddot):
     """Pitch moment [N m] that makes the model's pitch error obey e'' + k1 e' + k2 e = 0.
 
@@ -78,7 +81,7 @@ def dffl_pitch(model, cp, p, s, th_ref, th_ref_dot, th_ref_ddot):
     return input_for_acceleration(model, s, p, 1, accel)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dffl_yaw(model, cp, p, s, psi_ref, psi_ref_dot, psi_ref_ddot):
     """Yaw moment [N m] that makes the model's heading error obey e'' + k1 e' + k2 e = 0.
 
@@ -109,7 +112,7 @@ def dffl_yaw(model, cp, p, s, psi_ref, psi_ref_dot, psi_ref_ddot):
     return input_for_acceleration(model, s, p, 2, r_dot)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dffl_input(k, model, cp, p, s, ref, ref_dot, ref_ddot):
     """The DFFL law of input ``k``: 0 surge thrust [N] (:func:`dffl_surge`), 1 pitch, 2 yaw moment [N m].
 

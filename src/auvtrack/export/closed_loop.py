@@ -2,7 +2,7 @@
 
 :func:`closed_loop` steps the exported C controller (through :class:`~auvtrack.export.library.ExportLibrary`) once
 per sample and everything else with the kernel's compiled functions, called from Python in the kernel's order
-(:func:`auvtrack.sim.kernel._simulate_core`): guidance (:func:`~auvtrack.sim.kernel.guidance_sample`),
+(:func:`auvtrack.sim.kernel.run_batch`): guidance (:func:`~auvtrack.sim.kernel.guidance_sample`),
 actuators (:func:`~auvtrack.model.actuators.actuator_step`), ``n_sub`` RK4 steps of the model with the disturbance
 (:func:`~auvtrack.sim.kernel.rk4_step`) and the divergence test. Loops of the autopilot that were not exported run
 the kernel's laws (:func:`~auvtrack.control.laws.loop_command`, DFFL by

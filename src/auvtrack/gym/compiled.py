@@ -1,6 +1,6 @@
 """The environment's compiled sample step: the kernel's closed loop cut at the policy's action.
 
-One environment step is one controller sample of :func:`auvtrack.sim.kernel._simulate_core`, split in two halves
+One environment step is one controller sample of :func:`auvtrack.sim.kernel.run_batch`, split in two halves
 around the policy:
 
 1. :func:`_observe` (sample k, state at ``t_k``): guidance (:func:`~auvtrack.sim.kernel.guidance_sample`),

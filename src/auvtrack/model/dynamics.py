@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from auvtrack.model.interface import INPUT_NAMES, INPUT_UNITS, N_INPUTS, VehicleModel
-from auvtrack.model.registry import PAPER_5DOF, vehicle_model, vehicle_rhs
+from auvtrack.model.registry import MODELS, PAPER_5DOF, vehicle_model, vehicle_rhs
 
 STATE_NAMES = PAPER_5DOF.state_names
 STATE_UNITS = PAPER_5DOF.state_units
@@ -21,11 +21,18 @@ N_STATES = PAPER_5DOF.n_states
 __all__ = ["INPUT_NAMES", "INPUT_UNITS", "N_INPUTS", "N_STATES", "STATE_NAMES", "STATE_UNITS", "derivatives"]
 
 
-@njit(cache=True)
-def _derivatives_batch(model, states, taus, params, out):
-    n = states.shape[0]
-    for i in range(n):
-        vehicle_rhs(model, states[i], taus[i, 0], taus[i, 1], taus[i, 2], params[i], out[i])
+def _derivatives_batch_for(model):
+    """The batch loop of :func:`derivatives` compiled for one model (only its right-hand side is compiled)."""
+
+    @njit(cache=True)
+    def derivatives_batch(states, taus, params, out):
+        for i in range(states.shape[0]):
+            vehicle_rhs(model, states[i], taus[i, 0], taus[i, 1], taus[i, 2], params[i], out[i])
+
+    return derivatives_batch
+
+
+_DERIVATIVES_BATCH = {m.code: _derivatives_batch_for(m.code) for m in MODELS.values()}
 
 
 def _as_param_matrix(params, n: int, size: int) -> np.ndarray:
@@ -81,5 +88,5 @@ def derivatives(state, tau, params, model: str | VehicleModel = PAPER_5DOF) -> n
         raise ValueError(f"tau must have shape (3,) or ({n}, 3), got {t.shape}")
     p2 = _as_param_matrix(params, n, vm.n_params)
     out = np.empty_like(s2)
-    _derivatives_batch(vm.code, s2, np.ascontiguousarray(t2), np.ascontiguousarray(p2), out)
+    _DERIVATIVES_BATCH[vm.code](s2, np.ascontiguousarray(t2), np.ascontiguousarray(p2), out)
     return out[0] if single else out

@@ -1,6 +1,7 @@
 """The compiled, batch-first closed loop: guidance -> controllers -> actuators -> RK4 of the model.
 
-One function, :func:`run_batch`, runs N scenarios in parallel (numba ``prange`` over the batch); a single run is
+One function, :func:`run_batch`, runs N scenarios in parallel (threads over chunks of the batch, each running the
+closed loop compiled for the batch's vehicle model, :func:`_batch_loop_for`, without the GIL); a single run is
 N = 1 through the same code. Every scenario has its own vehicle, controller model, actuators, controller
 parameters, reference (an index into a stack of sampled references), disturbance, guidance settings and initial
 state. Nothing here allocates per step.
@@ -31,10 +32,14 @@ from the reference instead).
 
 from __future__ import annotations
 
+import itertools
 import math
+from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
 
+import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from auvtrack.control.dffl import dffl_input
 from auvtrack.control.laws import (
@@ -67,6 +72,9 @@ from auvtrack.integrals import abs_interval_integral
 from auvtrack.layout import fields, layout, size
 from auvtrack.model.actuators import ACT, actuator_step, plane_gain
 from auvtrack.model.registry import (
+    MODEL_HORIZONTAL3,
+    MODEL_PAPER5,
+    MODEL_REMUS100,
     current_rows,
     ground_velocity,
     surge_sway_rows,
@@ -174,8 +182,9 @@ MAX_RATE = 20.0  # rad/s
 MAX_PITCH = math.radians(85.0)  # psi' = r / cos(theta) is singular at 90 deg
 
 
-@njit(cache=True, _nrt=False)
-def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
+@njit(cache=True, _nrt=False, inline="always")
+def _rhs_in_flow(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
+    """d(state)/dt of the model in the current and the waves into ``out`` (the body of :func:`_rhs`)."""
     still = vcn == 0.0 and vce == 0.0 and vcd == 0.0
     x = s  # still water: the model sees the state itself
     if not still:  # the hydrodynamics see nu_r = nu - R^T v_c (auvtrack.disturbance.current)
@@ -203,6 +212,37 @@ def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
     iu, iv = surge_sway_rows(model)
     out[iu] += au
     out[iv] += av
+
+
+def _rhs_for(model):
+    """:func:`_rhs_in_flow` compiled for one model: its code is a constant there, so the other models' branches are
+    pruned before typing (numba prunes a branch on a constant, not on an integer argument)."""
+
+    @njit(cache=True, _nrt=False)
+    def rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
+        _rhs_in_flow(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
+
+    return rhs
+
+
+# A closure over an integer is cached like a module function (numba keys the cache on the closure's values).
+_RHS_BY_MODEL = {m: _rhs_for(m) for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)}
+_RHS_PAPER5, _RHS_HORIZONTAL3, _RHS_REMUS100 = _RHS_BY_MODEL.values()  # named: the dispatch below calls globals
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
+    """d(state)/dt of model ``model`` in the current and the waves into ``out``: a call of that model's copy.
+
+    Inlined, so that in the kernel (compiled per model, :func:`run_batch`) only that model's copy is compiled; the
+    Gymnasium step and the C export's loop, which take the model as an argument, compile all three.
+    """
+    if model == MODEL_REMUS100:
+        _RHS_REMUS100(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
+    elif model == MODEL_HORIZONTAL3:
+        _RHS_HORIZONTAL3(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
+    else:
+        _RHS_PAPER5(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
 
 
 # Inlined into the kernel, as are loop_update, actuator_step and loop_command_into (at its two call sites: the depth
@@ -509,209 +549,201 @@ def _view_into(model, s, out):
     out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9] = vehicle_outputs(model, s)
 
 
-@njit(cache=True)
-def simulate_one(model, x0, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g,
-                 acc):  # fmt: skip
-    """Run one scenario for ``n_steps`` samples; record every ``rec_every`` samples if rec_s has rows.
-
-    Parameters
-    ----------
-    model : int
-        Vehicle model code (``auvtrack.model.registry.MODEL_*``).
-    x0 : ndarray, shape (n_states,)
-        Initial state of the model (5-DOF: ``[x, y, z, theta, psi, u, v, w, q, r]``), SI units and radians.
-    p : ndarray, shape (N_PARAMS,)
-        Packed plant parameters.
-    pc : ndarray, shape (N_PARAMS,)
-        Packed parameters of the controller's model (DFFL); usually the nominal vehicle.
-    a : ndarray, shape (N_ACT,)
-        Packed actuators.
-    ctl : ndarray, shape (N_LOOPS, N_CP)
-        Packed loop parameters (rows: :data:`LOOP`).
-    bank : FuzzyBank
-        Compiled fuzzy systems of the loops.
-    ref : ndarray, shape (n_steps, N_REF)
-        Sampled reference (columns: :data:`REF`), in SI units (m, m/s, rad).
-    d : ndarray, shape (N_DIST,)
-        Packed disturbance.
-    cu : ndarray, shape (N_CURRENT,)
-        Packed ocean current (:class:`auvtrack.disturbance.current.Current`).
-    g : ndarray, shape (N_GUID,)
-        Guidance settings.
-    nav : ndarray, shape (N_NAV,)
-        Packed sensors and estimator (:class:`auvtrack.navigation.Sensors`).
-    ts : float
-        Sample time [s].
-    n_sub : int
-        RK4 steps per sample.
-    n_steps : int
-        Number of samples.
-    rec_every : int
-        Record stride, in samples.
-    rec_s : ndarray, shape (n_rec, n_states)
-        Recorded states (out; ``n_rec`` may be 0).
-    rec_g : ndarray, shape (n_rec, N_SIG)
-        Recorded signals (out; columns: :data:`SIG`).
-    acc : ndarray, shape (N_ACC,)
-        Accumulators (out; :data:`ACC`).
-
-    Returns
-    -------
-    ndarray, shape (n_states,)
-        Final state.
-    """
-    s = x0.copy()
-    work = np.zeros((9, max(s.shape[0], 3)))  # k1, k2, k3, k4, tmp (RK4); act, achievable; commands; relative state
-    cs = np.zeros((N_LOOPS, N_CS))
-    fz = np.empty(exact_work_size(bank))
-    gs = np.zeros((2, N_GSTATE))  # the guidance's (from what it sees) and the scoring's (from the truth)
-    ns = np.zeros(N_NAVSTATE)
-    views = np.zeros((2, N_VIEW))  # the true view, the seen view
-    sv = np.zeros(s.shape[0])  # the state the controllers see
-    _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g,
-                   acc, work, cs, fz, gs, ns, views, sv)  # fmt: skip
-    return s
-
-
 # No reference counting in the per-step code (``_nrt=False``: it never allocates; the caller owns every array).
 # Counting costs an atomic add per array view or argument, and the counters of the arrays shared by the batch
 # (ctl, refs, bank) then bounce between cores.
-@njit(cache=True, _nrt=False)
-def _simulate_core(model, s, p, pc, a, ctl, bank, ref, d, cu, g, nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g,
-                   acc, work, cs, fz, gs_both, ns, views, sv_buf):  # fmt: skip
-    """The loop of :func:`simulate_one` on preallocated ``s``, scratch ``work`` (9, >= n_states), ``cs``, the guidance
-    states ``gs_both`` (2, N_GSTATE), the navigation state ``ns``, ``views`` (2, N_VIEW) and ``sv_buf`` (n_states,).
+def _batch_loop_for(model):
+    """The closed loop compiled for one vehicle model: runs ``lo`` to ``hi`` of a batch on one thread's scratch.
+
+    The model's code is a constant here, so the branches of the other models are pruned before typing and only this
+    model's right-hand side, inverse dynamics (DFFL) and kinematics are compiled: a cold start compiles one model.
+    The loop is written here rather than inlined from a function of its own: numba's IR inlining deep-copies the
+    callee block by block with its whole scope (quadratic in its size: 9.4 s of the cold compile for this body),
+    and a function around it (the per-run function that allocated the scratch, a ``prange`` wrapper) re-optimised
+    the whole loop in LLVM once per layer, because numba optimises a module again with every callee linked in.
+
+    Per run ``i`` (rows of the batch arrays; see :func:`run_batch`), with the scratch of the thread:
+
+    work : ndarray, shape (9, >= max(n_states, 3))
+        RK4 stages, actuator states, achievable inputs, commands, the relative state.
+    cs : ndarray, shape (N_LOOPS, N_CS)
+        The loops' states (zeroed for each run).
+    fz : ndarray, shape (exact_work_size(bank),)
+        Scratch of the exact fuzzy inference.
+    gs_both : ndarray, shape (2, N_GSTATE)
+        Guidance states: what the guidance sees, and the truth's for scoring (zeroed for each run).
+    ns : ndarray, shape (N_NAVSTATE,)
+        Navigation state.
+    views : ndarray, shape (2, N_VIEW)
+        The true and the seen autopilot view.
+    sv_buf : ndarray, shape (n_states,)
+        The state the controllers see.
 
     With sensors on, guidance and controllers see ``sv`` (the state with the navigation's view) while every score
     and recorded error is the truth's: a second guidance state tracks the path from the true position.
     """
-    act = work[5, 0:3]
-    achievable = work[6, 0:3]
-    cmds = work[7, 0:3]
-    n_rec = rec_s.shape[0]
-    n_x = s.shape[0]
-    sensing = nav[NAV.active] != 0.0
-    gs = gs_both[0]
-    gt = gs_both[1] if sensing else gs_both[0]  # the path errors scored: from the truth
-    truth, seen = views[0], views[1]
-    sv = sv_buf if sensing else s
-    x, y, _, _, psi, _, _, _, _, _ = vehicle_outputs(model, s)
-    guidance_init(g, gs, x, y, psi)
-    guidance_init(g, gs_both[1], x, y, psi)
-    if sensing:
-        _view_into(model, s, truth)
-        navigation_init(nav, ns, truth)
-    act[0], act[1], act[2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or zero: cold start)
-    wave_t0 = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
-    cur_speed, cur_dir, rng = current_start(cu)
-    for i in range(acc.shape[0]):
-        acc[i] = 0.0
-    prev_u, prev_q, prev_r = act[0], plane_gain(a, _flow_speed(model, s, cu, cur_speed, cur_dir)) * act[1], act[2]
-    prev_es = prev_ed = prev_ep = prev_eh = 0.0  # the errors at the previous sample (for the IAE)
-    for k in range(n_steps):
-        t = k * ts
-        r = ref[k]
-        x, y, z, theta, psi, u, _, _, _, _ = vehicle_outputs(model, s)
-        if sensing:  # what the controllers and the guidance see (auvtrack.navigation)
-            _view_into(model, s, truth)
-            navigation_sample(nav, ns, truth, k, ts, seen)
-            vehicle_with_view(model, s, seen, sv)
-        psi_ref, z_ref, theta_input = guidance_sample(model, sv, g, gs, ctl, r, ts)
-        theta_ref = pitch_reference(model, sv, ctl, cs, bank, z_ref, theta_input, ts, fz)
-        z_scored = z_ref
-        if sensing and needs_tracking(g):
-            track_path(g, gt, x, y, z)
-            if g[GUIDE.vertical] != VERTICAL_PROFILE:
-                z_scored = gt[GSTATE.z_path]
-        tau_u, tau_q, tau_r, u_flow = control_sample(
-            model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts, act,
-            achievable, cmds, _NOT_OWNED, False,
-        )  # fmt: skip
-        # the scored errors are the truth's (the controllers' own are the same without sensors)
-        e_speed = r[REF.u] - u
-        e_depth = z_scored - z
-        e_pitch = theta_ref - theta
-        e_head = wrap_angle(psi_ref - psi)
-        cmd_q = cmds[1]
-        # bookkeeping
-        acc[ACC.sse + 0] += e_speed * e_speed
-        acc[ACC.sse + 1] += e_depth * e_depth
-        acc[ACC.sse + 2] += e_pitch * e_pitch
-        acc[ACC.sse + 3] += e_head * e_head
-        if k > 0:  # the exact integral of the linear interpolant between samples, as metrics.iae
-            acc[ACC.iae + 0] += abs_interval_integral(prev_es, e_speed, ts)
-            acc[ACC.iae + 1] += abs_interval_integral(prev_ed, e_depth, ts)
-            acc[ACC.iae + 2] += abs_interval_integral(prev_ep, e_pitch, ts)
-            acc[ACC.iae + 3] += abs_interval_integral(prev_eh, e_head, ts)
-        prev_es, prev_ed, prev_ep, prev_eh = e_speed, e_depth, e_pitch, e_head
-        acc[ACC.effort + 0] += abs(tau_u) * ts
-        acc[ACC.effort + 1] += abs(tau_q) * ts
-        acc[ACC.effort + 2] += abs(tau_r) * ts
-        acc[ACC.tv + 0] += abs(tau_u - prev_u)
-        acc[ACC.tv + 1] += abs(tau_q - prev_q)
-        acc[ACC.tv + 2] += abs(tau_r - prev_r)
-        prev_u, prev_q, prev_r = tau_u, tau_q, tau_r
-        if abs(achievable[0]) >= a[ACT.tauu_max]:
-            acc[ACC.sat + 0] += 1.0
-        if abs(achievable[1]) >= abs(plane_gain(a, u_flow)) * a[ACT.delta_max] * (1.0 - 1e-12) and cmd_q != 0.0:
-            acc[ACC.sat + 1] += 1.0
-        if abs(achievable[2]) >= a[ACT.taur_max]:
-            acc[ACC.sat + 2] += 1.0
-        dx = r[REF.x] - x
-        dy = r[REF.y] - y
-        pos2 = dx * dx + dy * dy
-        acc[ACC.pos_sse] += pos2
-        acc[ACC.pos_max] = max(acc[ACC.pos_max], math.sqrt(pos2))
-        acc[ACC.lat_sse] += dy * dy
-        if has_path(g):
-            xt = cross_track(g, gt, x, y)
-            acc[ACC.xt_sse] += xt * xt
-            acc[ACC.sse_3d] += xt * xt + e_depth * e_depth
-        acc[ACC.steps] += 1.0
-        if n_rec > 0 and k % rec_every == 0:
-            row = k // rec_every
-            if row < n_rec:
-                for i in range(n_x):
-                    rec_s[row, i] = s[i]
-                rec_g[row, SIG.tau_u], rec_g[row, SIG.tau_q], rec_g[row, SIG.tau_r] = tau_u, tau_q, tau_r
-                rec_g[row, SIG.delta] = act[1]
-                rec_g[row, SIG.u_ref], rec_g[row, SIG.z_ref] = r[REF.u], z_scored
-                rec_g[row, SIG.theta_ref], rec_g[row, SIG.psi_ref] = theta_ref, psi_ref
-                rec_g[row, SIG.x_ref], rec_g[row, SIG.y_ref] = r[REF.x], r[REF.y]
-                rec_g[row, SIG.current_n], rec_g[row, SIG.current_e], _ = current_ned(cu, cur_speed, cur_dir)
-                rec_g[row, SIG.crab] = crab_angle(model, s)
-                rec_g[row, SIG.crab_hat] = gs[GSTATE.beta_hat]
+
+    @njit(cache=True, _nrt=False, nogil=True)
+    def batch_loop(lo, hi, x0, vp, vc, acts, ctls, bank, refs, ref_idx, dist, cur, guid, navs, ts, n_sub, n_steps,
+                   rec_every, rec_ss, rec_gs, accs, final, work, cs, fz, gs_both, ns, views, sv_buf):  # fmt: skip
+        for run in range(lo, hi):
+            s, p, pc, a, ctl, ref = final[run], vp[run], vc[run], acts[run], ctls[run], refs[ref_idx[run]]
+            d, cu, g, nav = dist[run], cur[run], guid[run], navs[run]
+            rec_s, rec_g, acc = rec_ss[run], rec_gs[run], accs[run]
+            for j in range(s.shape[0]):
+                s[j] = x0[run, j]
+            work[:] = 0.0
+            cs[:] = 0.0
+            gs_both[:] = 0.0
+            ns[:] = 0.0
+            views[:] = 0.0
+            sv_buf[:] = 0.0
+            act = work[5, 0:3]
+            achievable = work[6, 0:3]
+            cmds = work[7, 0:3]
+            n_rec = rec_s.shape[0]
+            n_x = s.shape[0]
+            sensing = nav[NAV.active] != 0.0
+            gs = gs_both[0]
+            gt = gs_both[1] if sensing else gs_both[0]  # the path errors scored: from the truth
+            truth, seen = views[0], views[1]
+            sv = sv_buf if sensing else s
+            x, y, _, _, psi, _, _, _, _, _ = vehicle_outputs(model, s)
+            guidance_init(g, gs, x, y, psi)
+            guidance_init(g, gs_both[1], x, y, psi)
+            if sensing:
+                _view_into(model, s, truth)
+                navigation_init(nav, ns, truth)
+            act[0], act[1], act[2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or zero: cold start)
+            wave_t0 = -1.0 if d[WAVE.phase_ref] != 0.0 else 0.0  # phase reference of the waves (set on window entry)
+            cur_speed, cur_dir, rng = current_start(cu)
+            for i in range(acc.shape[0]):
+                acc[i] = 0.0
+            prev_u, prev_q, prev_r = (
+                act[0],
+                plane_gain(a, _flow_speed(model, s, cu, cur_speed, cur_dir)) * act[1],
+                act[2],
+            )
+            prev_es = prev_ed = prev_ep = prev_eh = 0.0  # the errors at the previous sample (for the IAE)
+            for k in range(n_steps):
+                t = k * ts
+                r = ref[k]
+                x, y, z, theta, psi, u, _, _, _, _ = vehicle_outputs(model, s)
+                if sensing:  # what the controllers and the guidance see (auvtrack.navigation)
+                    _view_into(model, s, truth)
+                    navigation_sample(nav, ns, truth, k, ts, seen)
+                    vehicle_with_view(model, s, seen, sv)
+                psi_ref, z_ref, theta_input = guidance_sample(model, sv, g, gs, ctl, r, ts)
+                theta_ref = pitch_reference(model, sv, ctl, cs, bank, z_ref, theta_input, ts, fz)
+                z_scored = z_ref
+                if sensing and needs_tracking(g):
+                    track_path(g, gt, x, y, z)
+                    if g[GUIDE.vertical] != VERTICAL_PROFILE:
+                        z_scored = gt[GSTATE.z_path]
+                tau_u, tau_q, tau_r, u_flow = control_sample(
+                    model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts,
+                    act, achievable, cmds, _NOT_OWNED, False,
+                )  # fmt: skip
+                # the scored errors are the truth's (the controllers' own are the same without sensors)
+                e_speed = r[REF.u] - u
+                e_depth = z_scored - z
+                e_pitch = theta_ref - theta
+                e_head = wrap_angle(psi_ref - psi)
+                cmd_q = cmds[1]
+                # bookkeeping
+                acc[ACC.sse + 0] += e_speed * e_speed
+                acc[ACC.sse + 1] += e_depth * e_depth
+                acc[ACC.sse + 2] += e_pitch * e_pitch
+                acc[ACC.sse + 3] += e_head * e_head
+                if k > 0:  # the exact integral of the linear interpolant between samples, as metrics.iae
+                    acc[ACC.iae + 0] += abs_interval_integral(prev_es, e_speed, ts)
+                    acc[ACC.iae + 1] += abs_interval_integral(prev_ed, e_depth, ts)
+                    acc[ACC.iae + 2] += abs_interval_integral(prev_ep, e_pitch, ts)
+                    acc[ACC.iae + 3] += abs_interval_integral(prev_eh, e_head, ts)
+                prev_es, prev_ed, prev_ep, prev_eh = e_speed, e_depth, e_pitch, e_head
+                acc[ACC.effort + 0] += abs(tau_u) * ts
+                acc[ACC.effort + 1] += abs(tau_q) * ts
+                acc[ACC.effort + 2] += abs(tau_r) * ts
+                acc[ACC.tv + 0] += abs(tau_u - prev_u)
+                acc[ACC.tv + 1] += abs(tau_q - prev_q)
+                acc[ACC.tv + 2] += abs(tau_r - prev_r)
+                prev_u, prev_q, prev_r = tau_u, tau_q, tau_r
+                if abs(achievable[0]) >= a[ACT.tauu_max]:
+                    acc[ACC.sat + 0] += 1.0
+                if abs(achievable[1]) >= abs(plane_gain(a, u_flow)) * a[ACT.delta_max] * (1.0 - 1e-12) and cmd_q != 0.0:
+                    acc[ACC.sat + 1] += 1.0
+                if abs(achievable[2]) >= a[ACT.taur_max]:
+                    acc[ACC.sat + 2] += 1.0
+                dx = r[REF.x] - x
+                dy = r[REF.y] - y
+                pos2 = dx * dx + dy * dy
+                acc[ACC.pos_sse] += pos2
+                acc[ACC.pos_max] = max(acc[ACC.pos_max], math.sqrt(pos2))
+                acc[ACC.lat_sse] += dy * dy
                 if has_path(g):
-                    rec_g[row, SIG.cross_track], rec_g[row, SIG.vertical_track], rec_g[row, SIG.along_track] = (
-                        path_errors(g, gt, x, y, z))  # fmt: skip
-                sx, sy, sz, _, spsi, _, _, _, _, _ = vehicle_outputs(model, sv)
-                rec_g[row, SIG.nav_x], rec_g[row, SIG.nav_y], rec_g[row, SIG.nav_z], rec_g[row, SIG.nav_psi] = (
-                    sx, sy, sz, spsi)  # fmt: skip
-                rec_g[row, SIG.e_speed], rec_g[row, SIG.e_depth] = e_speed, e_depth
-                rec_g[row, SIG.e_pitch], rec_g[row, SIG.e_heading] = e_pitch, e_head
-                for lp in range(N_LOOPS):
-                    rec_g[row, SIG.gains + 3 * lp] = cs[lp, CS.kp]
-                    rec_g[row, SIG.gains + 3 * lp + 1] = cs[lp, CS.ki]
-                    rec_g[row, SIG.gains + 3 * lp + 2] = cs[lp, CS.kd]
-        # integrate the model over the sample with the inputs held
-        wave_t0, cur_speed, cur_dir, rng = plant_sample(model, s, p, d, cu, t, ts, n_sub, tau_u, tau_q, tau_r, wave_t0,
-                                                        cur_speed, cur_dir, rng, work)  # fmt: skip
-        if diverged(model, s):
-            acc[ACC.diverged] = 1.0
-            acc[ACC.div_step] = k + 1
-            first = (k // rec_every) + 1
-            for row in range(first, n_rec):
-                for i in range(n_x):
-                    rec_s[row, i] = np.nan
-                for i in range(rec_g.shape[1]):
-                    rec_g[row, i] = np.nan
-            break
+                    xt = cross_track(g, gt, x, y)
+                    acc[ACC.xt_sse] += xt * xt
+                    acc[ACC.sse_3d] += xt * xt + e_depth * e_depth
+                acc[ACC.steps] += 1.0
+                if n_rec > 0 and k % rec_every == 0:
+                    row = k // rec_every
+                    if row < n_rec:
+                        for i in range(n_x):
+                            rec_s[row, i] = s[i]
+                        rec_g[row, SIG.tau_u], rec_g[row, SIG.tau_q], rec_g[row, SIG.tau_r] = tau_u, tau_q, tau_r
+                        rec_g[row, SIG.delta] = act[1]
+                        rec_g[row, SIG.u_ref], rec_g[row, SIG.z_ref] = r[REF.u], z_scored
+                        rec_g[row, SIG.theta_ref], rec_g[row, SIG.psi_ref] = theta_ref, psi_ref
+                        rec_g[row, SIG.x_ref], rec_g[row, SIG.y_ref] = r[REF.x], r[REF.y]
+                        rec_g[row, SIG.current_n], rec_g[row, SIG.current_e], _ = current_ned(cu, cur_speed, cur_dir)
+                        rec_g[row, SIG.crab] = crab_angle(model, s)
+                        rec_g[row, SIG.crab_hat] = gs[GSTATE.beta_hat]
+                        if has_path(g):
+                            rec_g[row, SIG.cross_track], rec_g[row, SIG.vertical_track], rec_g[row, SIG.along_track] = (
+                                path_errors(g, gt, x, y, z))  # fmt: skip
+                        sx, sy, sz, _, spsi, _, _, _, _, _ = vehicle_outputs(model, sv)
+                        rec_g[row, SIG.nav_x], rec_g[row, SIG.nav_y], rec_g[row, SIG.nav_z], rec_g[row, SIG.nav_psi] = (
+                            sx, sy, sz, spsi)  # fmt: skip
+                        rec_g[row, SIG.e_speed], rec_g[row, SIG.e_depth] = e_speed, e_depth
+                        rec_g[row, SIG.e_pitch], rec_g[row, SIG.e_heading] = e_pitch, e_head
+                        for lp in range(N_LOOPS):
+                            rec_g[row, SIG.gains + 3 * lp] = cs[lp, CS.kp]
+                            rec_g[row, SIG.gains + 3 * lp + 1] = cs[lp, CS.ki]
+                            rec_g[row, SIG.gains + 3 * lp + 2] = cs[lp, CS.kd]
+                # integrate the model over the sample with the inputs held
+                wave_t0, cur_speed, cur_dir, rng = plant_sample(
+                    model, s, p, d, cu, t, ts, n_sub, tau_u, tau_q, tau_r, wave_t0, cur_speed, cur_dir, rng, work
+                )
+                if diverged(model, s):
+                    acc[ACC.diverged] = 1.0
+                    acc[ACC.div_step] = k + 1
+                    first = (k // rec_every) + 1
+                    for row in range(first, n_rec):
+                        for i in range(n_x):
+                            rec_s[row, i] = np.nan
+                        for i in range(rec_g.shape[1]):
+                            rec_g[row, i] = np.nan
+                    break
+
+    return batch_loop
 
 
-@njit(cache=True, parallel=True)
+_BATCH_LOOPS = {m: _batch_loop_for(m) for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)}
+# runs per chunk a thread takes at a time: small enough that threads finish together when runs stop early (diverged)
+_CHUNK_PER_THREAD = 8
+
+
+@lru_cache(maxsize=4)
+def _thread_pool(n_threads: int) -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(n_threads, thread_name_prefix="auvtrack-kernel")
+
+
 def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid, nav, ts, n_sub, n_steps, rec_every,
               rec_s, rec_g, acc, final):  # fmt: skip
-    """Run N scenarios of one vehicle model in parallel.
+    """Run N scenarios of one vehicle model on ``numba.get_num_threads()`` threads (the compiled loop releases the GIL).
+
+    Each thread owns its scratch and takes chunks of runs from a shared counter. Results do not depend on the
+    number of threads or the chunking: a run reads only its own rows and the shared read-only inputs.
 
     Parameters
     ----------
@@ -758,9 +790,23 @@ def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid,
     final : ndarray, shape (N, n_states)
         Final states (out).
     """
-    n = x0.shape[0]
-    for i in prange(n):
-        final[i] = simulate_one(
-            model, x0[i], vp[i], vc[i], act[i], ctl[i], bank, refs[ref_idx[i]], dist[i], cur[i], guid[i], nav[i], ts,
-            n_sub, n_steps, rec_every, rec_s[i], rec_g[i], acc[i],
-        )  # fmt: skip
+    loop = _BATCH_LOOPS[model]
+    n, n_x = x0.shape
+    fz_size = exact_work_size.py_func(bank)  # the same formula, without compiling a call for Python
+
+    def work_through(chunks, n_chunks, size):
+        scratch = (np.zeros((9, max(n_x, 3))), np.zeros((N_LOOPS, N_CS)), np.empty(fz_size),
+                   np.zeros((2, N_GSTATE)), np.zeros(N_NAVSTATE), np.zeros((2, N_VIEW)), np.zeros(n_x))  # fmt: skip
+        while (c := next(chunks)) < n_chunks:
+            loop(c * size, min(n, (c + 1) * size), x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid, nav,
+                 ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc, final, *scratch)  # fmt: skip
+
+    n_threads = max(1, min(numba.get_num_threads(), n))
+    size = max(1, math.ceil(n / (n_threads * _CHUNK_PER_THREAD)))
+    n_chunks = math.ceil(n / size)
+    chunks = itertools.count()  # next() on it is atomic under the GIL
+    if n_threads == 1:
+        work_through(chunks, n_chunks, size)
+        return
+    for f in [_thread_pool(n_threads).submit(work_through, chunks, n_chunks, size) for _ in range(n_threads)]:
+        f.result()

@@ -3,7 +3,7 @@
 The continuous single-channel certificates of :mod:`auvtrack.control.stability` leave out heave, the derivative
 filter, the sample-and-hold and the actuator lags; the paper's depth PID passes them yet limit-cycles in the
 kernel. This module builds the **discrete-time linear closed loop of the whole autopilot** exactly as
-:func:`auvtrack.sim.kernel._simulate_core` runs it, linearised about straight, level cruise at ``speed``:
+:func:`auvtrack.sim.kernel.run_batch` runs it, linearised about straight, level cruise at ``speed``:
 
 * plant: :func:`auvtrack.model.linearize` at the cruise point (with the heave and Munk couplings), states
   ``z, theta, psi, u, v, w, q, r`` (x and y are dropped: nothing feeds back on them without guidance; at
