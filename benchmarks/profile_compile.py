@@ -1,6 +1,7 @@
 """Where the kernel's cold compile goes: numba's compile events of one short run with an empty cache.
 
-Run: ``python -m benchmarks.profile_compile [scenario]`` (default ``paper/speed``). A fresh ``NUMBA_CACHE_DIR``
+Run: ``python -m benchmarks.profile_compile [scenario]`` (default ``paper/speed``), or ``... reproduce`` for the
+whole of ``auvtrack reproduce --no-figures``. A fresh ``NUMBA_CACHE_DIR``
 (a temporary directory: the real caches are left alone) makes every compiled function compile; numba's
 ``numba:compile`` events give each function's compile time, inclusive of the functions it compiles on the way
 (its callees) and exclusive of them (its own typing, inlining and lowering). The kernel's functions also report
@@ -16,7 +17,7 @@ import time
 
 
 def profile(scenario: str = "paper/speed", top: int = 20) -> dict:
-    """Compile times of one 1 s run of ``scenario`` in this process (call it in a fresh one: nothing cached)."""
+    """Compile times of one 1 s run of ``scenario`` (or of ``reproduce``) in this fresh process (nothing cached)."""
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp()  # before numba compiles anything
     from numba.core import event
 
@@ -31,12 +32,22 @@ def profile(scenario: str = "paper/speed", top: int = 20) -> dict:
 
     event.register("numba:compile", _Listener())
     t0 = time.perf_counter()
-    from auvtrack.scenarios.loader import load_scenario, scenario_runs
     from auvtrack.sim import kernel
-    from auvtrack.sim.runner import run_batch_specs
 
-    sc = load_scenario(scenario, ["simulation.duration=1"])
-    run_batch_specs(scenario_runs(sc), sc.simulation)
+    if scenario == "reproduce":
+        from typer.testing import CliRunner
+
+        from auvtrack.cli import app
+
+        out = CliRunner().invoke(app, ["reproduce", "--no-figures", "--out", tempfile.mkdtemp()])
+        if out.exit_code != 0:
+            raise RuntimeError(out.output)
+    else:
+        from auvtrack.scenarios.loader import load_scenario, scenario_runs
+        from auvtrack.sim.runner import run_batch_specs
+
+        sc = load_scenario(scenario, ["simulation.duration=1"])
+        run_batch_specs(scenario_runs(sc), sc.simulation)
     total = time.perf_counter() - t0
     stack: list[list] = []
     inclusive: dict[str, float] = {}

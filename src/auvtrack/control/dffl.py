@@ -11,8 +11,9 @@ The inverse ``tau = M a + C(nu) nu + D(nu) nu + g(eta)`` is the vehicle model's 
 Reference rates come from :func:`auvtrack.control.laws.reference_rates` (zero for constant references). The
 yaw channel linearises ``psi'' = r'/cos(theta) + r q sin(theta)/cos(theta)^2``.
 
-The laws are inlined where they are used: in the kernel, compiled per vehicle model, the model's code is then a
-constant and only that model's inverse is compiled.
+:func:`dffl_input` calls one compiled copy of the laws per vehicle model (the model's code a constant in it, so
+only that model's inverse is compiled); inlined where it is called, the kernel, compiled per model, calls only
+its model's copy.
 """
 
 from __future__ import annotations
@@ -22,7 +23,13 @@ import math
 from numba import njit
 
 from auvtrack.control.laws import CP, wrap_angle
-from auvtrack.model.registry import input_for_acceleration, vehicle_outputs
+from auvtrack.model.registry import (
+    MODEL_HORIZONTAL3,
+    MODEL_PAPER5,
+    MODEL_REMUS100,
+    input_for_acceleration,
+    vehicle_outputs,
+)
 
 
 @njit(cache=True, inline="always")
@@ -112,6 +119,25 @@ def dffl_yaw(model, cp, p, s, psi_ref, psi_ref_dot, psi_ref_ddot):
     return input_for_acceleration(model, s, p, 2, r_dot)
 
 
+def _dffl_for(model):
+    """The three laws compiled for one vehicle model (its code a constant: only its inverse is compiled)."""
+
+    @njit(cache=True)
+    def dffl(k, cp, p, s, ref, ref_dot, ref_ddot):
+        if k == 0:
+            return dffl_surge(model, cp, p, s, ref, ref_dot)
+        if k == 1:
+            return dffl_pitch(model, cp, p, s, ref, ref_dot, ref_ddot)
+        return dffl_yaw(model, cp, p, s, ref, ref_dot, ref_ddot)
+
+    return dffl
+
+
+#: the laws compiled per model code, for Python callers: ``DFFL_BY_MODEL[code](k, cp, p, s, ref, ref', ref'')``
+DFFL_BY_MODEL = {m: _dffl_for(m) for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)}
+_DFFL_PAPER5, _DFFL_HORIZONTAL3, _DFFL_REMUS100 = DFFL_BY_MODEL.values()  # named: the dispatch below calls globals
+
+
 @njit(cache=True, inline="always")
 def dffl_input(k, model, cp, p, s, ref, ref_dot, ref_ddot):
     """The DFFL law of input ``k``: 0 surge thrust [N] (:func:`dffl_surge`), 1 pitch, 2 yaw moment [N m].
@@ -132,8 +158,8 @@ def dffl_input(k, model, cp, p, s, ref, ref_dot, ref_ddot):
         The loop's reference (m/s or rad) and its first and second time derivatives (the surge law ignores the
         second).
     """
-    if k == 0:
-        return dffl_surge(model, cp, p, s, ref, ref_dot)
-    if k == 1:
-        return dffl_pitch(model, cp, p, s, ref, ref_dot, ref_ddot)
-    return dffl_yaw(model, cp, p, s, ref, ref_dot, ref_ddot)
+    if model == MODEL_REMUS100:
+        return _DFFL_REMUS100(k, cp, p, s, ref, ref_dot, ref_ddot)
+    if model == MODEL_HORIZONTAL3:
+        return _DFFL_HORIZONTAL3(k, cp, p, s, ref, ref_dot, ref_ddot)
+    return _DFFL_PAPER5(k, cp, p, s, ref, ref_dot, ref_ddot)

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from auvtrack.model.interface import INPUT_NAMES, INPUT_UNITS, N_INPUTS, VehicleModel
-from auvtrack.model.registry import MODELS, PAPER_5DOF, vehicle_model, vehicle_rhs
+from auvtrack.model.registry import MODEL_CODES, PAPER_5DOF, vehicle_model, vehicle_rhs
 
 STATE_NAMES = PAPER_5DOF.state_names
 STATE_UNITS = PAPER_5DOF.state_units
@@ -32,7 +32,7 @@ def _derivatives_batch_for(model):
     return derivatives_batch
 
 
-_DERIVATIVES_BATCH = {m.code: _derivatives_batch_for(m.code) for m in MODELS.values()}
+_DERIVATIVES_BATCH = {m: _derivatives_batch_for(m) for m in MODEL_CODES}
 
 
 def _as_param_matrix(params, n: int, size: int) -> np.ndarray:

@@ -51,6 +51,7 @@ REMUS_100 = VehicleModel(
     description="REMUS 100, 6-DOF with roll (Fossen's published model; inputs rpm, stern plane, rudder)",
 )
 MODELS = {m.name: m for m in (PAPER_5DOF, HORIZONTAL_3DOF, REMUS_100)}
+MODEL_CODES = tuple(m.code for m in MODELS.values())
 
 
 def vehicle_model(name: str | VehicleModel) -> VehicleModel:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from auvtrack.control.dffl import dffl_input
+from auvtrack.control.dffl import DFFL_BY_MODEL
 from auvtrack.control.gate._common import _ROW, ACTUATOR_LOOPS, Gains, plant_states
 from auvtrack.control.gate.closed_loop import ClosedLoop
 from auvtrack.control.gate.flc import flc_linearisation
@@ -62,10 +62,11 @@ def _dffl_jacobian(loop: str, row: np.ndarray, pc: np.ndarray, s0: np.ndarray, s
     base = np.concatenate([s0, [speed if loop == "speed" else 0.0, 0.0, 0.0]])
     actuator = {"speed": 0, "pitch": 1, "heading": 2}[loop]
     n = s0.size
+    dffl = DFFL_BY_MODEL[code]  # the model's compiled copy (only its inverse compiles)
 
     def law(x: np.ndarray) -> float:
         s = np.ascontiguousarray(x[:n])
-        return dffl_input(actuator, code, row, pc, s, x[n], x[n + 1], x[n + 2])
+        return dffl(actuator, row, pc, s, x[n], x[n + 1], x[n + 2])
 
     jac = np.zeros(base.size)
     for i in range(base.size):
