@@ -62,7 +62,6 @@ def profile(scenario: str = "paper/speed", top: int = 20) -> dict:
         if stack:
             stack[-1][2] += t - start
     per_model = {f"batch_loop[model {m}]": fn for m, fn in kernel._BATCH_LOOPS.items()}
-    per_model |= {f"_rhs[model {m}]": fn for m, fn in kernel._RHS_BY_MODEL.items()}
     llvm = {
         name: sum(c.metadata.get("timers", {}).get("llvm_lock", 0.0) for c in fn.overloads.values())
         for name, fn in per_model.items()

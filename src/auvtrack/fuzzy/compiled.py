@@ -263,8 +263,9 @@ def eval_table(bank, s, e, ec):
     c0, c1 = bank.in_range[s, 1, 0], bank.in_range[s, 1, 1]
     fe = (_clamp(e, e0, e1) - e0) / (e1 - e0) * (n - 1)
     fc = (_clamp(ec, c0, c1) - c0) / (c1 - c0) * (n - 1)
-    i = min(int(fe), n - 2)
-    j = min(int(fc), n - 2)
+    # fe, fc >= 0 already: the max tells LLVM, which then drops the negative-index wraparound of the reads below
+    i = max(min(int(fe), n - 2), 0)
+    j = max(min(int(fc), n - 2), 0)
     te = fe - i
     tc = fc - j
     return (1.0 - te) * ((1.0 - tc) * tab[i, j] + tc * tab[i, j + 1]) + te * (

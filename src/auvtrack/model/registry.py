@@ -80,6 +80,28 @@ def model_of(params) -> VehicleModel:
     return REMUS_100 if isinstance(params, Remus100Params) else PAPER_5DOF
 
 
+_N_PAPER5, _N_HORIZONTAL3, _N_REMUS100 = PAPER_5DOF.n_states, HORIZONTAL_3DOF.n_states, REMUS_100.n_states
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def state_size(model):
+    """Number of state entries of model ``model``.
+
+    Inlined: where the model's code is a constant (the kernel, compiled per model) so is the size, and LLVM unrolls
+    the loops over the state instead of vectorising them for any length (measured in the RK4 stages).
+
+    Parameters
+    ----------
+    model : int
+        A ``MODEL_*`` code.
+    """
+    if model == MODEL_HORIZONTAL3:
+        return _N_HORIZONTAL3
+    if model == MODEL_REMUS100:
+        return _N_REMUS100
+    return _N_PAPER5
+
+
 @njit(cache=True, inline="always")
 def vehicle_rhs(model, s, tau_u, tau_q, tau_r, p, out):
     """d(state)/dt of model ``model`` into ``out``; see the model modules.

@@ -77,6 +77,7 @@ from auvtrack.model.registry import (
     MODEL_REMUS100,
     current_rows,
     ground_velocity,
+    state_size,
     surge_sway_rows,
     vehicle_attitude,
     vehicle_outputs,
@@ -183,8 +184,8 @@ MAX_PITCH = math.radians(85.0)  # psi' = r / cos(theta) is singular at 90 deg
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _rhs_in_flow(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
-    """d(state)/dt of the model in the current and the waves into ``out`` (the body of :func:`_rhs`)."""
+def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
+    """d(state)/dt of the model in the current and the waves into ``out`` (inlined once, in :func:`rk4_step`)."""
     still = vcn == 0.0 and vce == 0.0 and vcd == 0.0
     x = s  # still water: the model sees the state itself
     if not still:  # the hydrodynamics see nu_r = nu - R^T v_c (auvtrack.disturbance.current)
@@ -214,42 +215,15 @@ def _rhs_in_flow(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel,
     out[iv] += av
 
 
-def _rhs_for(model):
-    """:func:`_rhs_in_flow` compiled for one model: its code is a constant there, so the other models' branches are
-    pruned before typing (numba prunes a branch on a constant, not on an integer argument)."""
-
-    @njit(cache=True, _nrt=False)
-    def rhs(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
-        _rhs_in_flow(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
-
-    return rhs
-
-
-# A closure over an integer is cached like a module function (numba keys the cache on the closure's values).
-_RHS_BY_MODEL = {m: _rhs_for(m) for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)}
-_RHS_PAPER5, _RHS_HORIZONTAL3, _RHS_REMUS100 = _RHS_BY_MODEL.values()  # named: the dispatch below calls globals
-
-
-@njit(cache=True, _nrt=False, inline="always")
-def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
-    """d(state)/dt of model ``model`` in the current and the waves into ``out``: a call of that model's copy.
-
-    Inlined, so that in the kernel (compiled per model, :func:`run_batch`) only that model's copy is compiled; the
-    Gymnasium step and the C export's loop, which take the model as an argument, compile all three.
-    """
-    if model == MODEL_REMUS100:
-        _RHS_REMUS100(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
-    elif model == MODEL_HORIZONTAL3:
-        _RHS_HORIZONTAL3(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
-    else:
-        _RHS_PAPER5(t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out)
-
-
 # Inlined into the kernel, as are loop_update, actuator_step and loop_command_into (at its two call sites: the depth
 # loop and one site for the three inner loops): a call passes every array argument as a struct of 5 + 2 ndim words,
 # and the fuzzy bank alone is ~100 words, so the calls cost ~40 % of one thread's throughput (measured on the
-# comprehensive FAPID batch, one thread: 2.4e6 steps/s with the calls, 3.3e6 inlined). ``_rhs`` stays a call: inlined
-# at the four RK4 stages it gained nothing measurable and cost ~5 s of cold compile (numba's IR inlining is slow).
+# comprehensive FAPID batch, one thread: 2.4e6 steps/s with the calls, 3.3e6 inlined). ``_rhs`` is inlined at one
+# site, in a loop over the four RK4 stages (four sites cost ~5 s of cold compile: numba's IR inlining is slow), with
+# the state's length a constant of the model (``state_size``) and the numpy error model in the kernel (no
+# division-by-zero branch between cos and sin, which LLVM then fuses into sincos): an instruction-level profile
+# (``python -m benchmarks.profile_jit``) showed the call pushing ~20 words per stage and the state loops vectorised
+# for any length; the 1000 s comprehensive FAPID run went 32.5 -> 27.7 ms (C 23 ms), bit for bit the same.
 # Small helpers with few array arguments (vehicle_outputs, wrap_angle, _clamp, plane_gain, current_ned, the path
 # predicates...) are plain ``_nrt=False`` calls: LLVM inlines them after numba links the modules, so the per-step
 # time is the same (1000 s comprehensive FAPID run 32.6 vs 32.5-32.8 ms), while inlining them in numba's IR at
@@ -285,17 +259,17 @@ def rk4_step(model, t, s, h, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, k1, k
     k1, k2, k3, k4, tmp, rel : ndarray, shape (>= n_states,)
         Scratch (contents overwritten).
     """
-    n = s.shape[0]
-    _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, k1)
-    for i in range(n):
-        tmp[i] = s[i] + 0.5 * h * k1[i]
-    _rhs(model, t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, k2)
-    for i in range(n):
-        tmp[i] = s[i] + 0.5 * h * k2[i]
-    _rhs(model, t + 0.5 * h, tmp, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, k3)
-    for i in range(n):
-        tmp[i] = s[i] + h * k3[i]
-    _rhs(model, t + h, tmp, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, k4)
+    n = state_size(model)  # a constant in the kernel: the loops below unroll
+    # the four stages share one site of the inlined right-hand side (see the note above)
+    for stage in range(4):
+        x = s if stage == 0 else tmp
+        k = k1 if stage == 0 else (k2 if stage == 1 else (k3 if stage == 2 else k4))
+        tt = t if stage == 0 else (t + h if stage == 3 else t + 0.5 * h)
+        _rhs(model, tt, x, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, k)
+        if stage < 3:
+            c = h if stage == 2 else 0.5 * h
+            for i in range(n):
+                tmp[i] = s[i] + c * k[i]
     for i in range(n):
         s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
@@ -583,7 +557,7 @@ def _batch_loop_for(model):
     and recorded error is the truth's: a second guidance state tracks the path from the true position.
     """
 
-    @njit(cache=True, _nrt=False, nogil=True)
+    @njit(cache=True, _nrt=False, nogil=True, error_model="numpy")
     def batch_loop(lo, hi, x0, vp, vc, acts, ctls, bank, refs, ref_idx, dist, cur, guid, navs, ts, n_sub, n_steps,
                    rec_every, rec_ss, rec_gs, accs, final, work, cs, fz, gs_both, ns, views, sv_buf):  # fmt: skip
         for run in range(lo, hi):
