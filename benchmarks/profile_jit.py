@@ -45,8 +45,8 @@ Notes
 -----
 ``perf_event_paranoid`` 2 allows profiling one's own user-space code, which is all that is asked for
 (``cpu-clock:u``; no hardware counters are needed). A cpu-clock sample lands on the instruction after the one
-that was executing (skid): read the windows, not single instructions. The kernel runs on numba's thread pool
-(``run_batch`` is ``parallel=True``, one thread is set), so ``-p`` follows every thread of this process.
+that was executing (skid): read the windows, not single instructions. With one numba thread set, ``run_batch``
+runs the compiled loop in the calling thread; ``-p`` follows every thread of this process anyway.
 """
 
 from __future__ import annotations

@@ -257,6 +257,7 @@ def eval_table(bank, s, e, ec):
     float
         Crisp output in the output variable's units.
     """
+    s = max(s, 0)  # a system index is never negative: without the wraparound the bank's shapes are not reloaded
     tab = bank.tables[s]
     n = tab.shape[0]
     e0, e1 = bank.in_range[s, 0, 0], bank.in_range[s, 0, 1]
