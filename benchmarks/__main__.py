@@ -34,6 +34,9 @@ TARGETS = [  # (label, key, comparison, threshold)
     (">= 10,000x scikit-fuzzy per call", "ratio_skfuzzy_over_exact", ">=", 10_000.0),
     ("reproduce cold < 30 s", "reproduce_cold_s", "<", 30.0),
     ("reproduce warm < 10 s", "reproduce_warm_s", "<", 10.0),
+    ("one thread <= 1.15x C per step (1000 s)", "single_run_ratio_to_c", "<=", 1.15),
+    ("batch 1,000, all cores >= 1.8x one C core", "ratio_to_c_1000", ">=", 1.8),
+    ("batch 100,000, all cores >= 1.8x one C core", "ratio_to_c_100000", ">=", 1.8),
     ("reproduce warm, figures <= 1.5x none", "reproduce_figures_ratio", "<=", 1.5),
     ("reproduce cold <= 2x warm", "reproduce_cold_ratio", "<=", 2.0),
     ("auvtrack --help < 1 s", "help_s", "<", 1.0),
@@ -96,8 +99,8 @@ def run_all(quick: bool = False) -> dict:
 
 
 def _flat(res: dict, key: str) -> float:
-    if key == "ratio_to_c_100000":
-        return res["ratio_to_c"]["100000"]
+    if key.startswith("ratio_to_c_"):
+        return res["ratio_to_c"][key.removeprefix("ratio_to_c_")]
     if key == "ratio_vs_pure_python_1":
         return res["ratio_vs_pure_python"]["1"]
     return res[key]

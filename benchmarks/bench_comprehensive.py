@@ -6,7 +6,8 @@ metric accumulators only), after a warm-up call that excludes compilation. The b
 with its initial lateral offset perturbed (seeded), so that no two scenarios are identical. Durations: the single
 run 1000 s (100,000 samples at 100 Hz; the JSON keys still say 20000 from the 20 Hz first version), the 1,000 and
 100,000 batches 30 s (3,000 samples; the 100,000 batch 1 s in ``--quick``). The C reference (``bench_c_reference``)
-runs the same scenarios single-threaded; the kernel uses every numba thread for batches. Best of ``repeats`` runs.
+runs the same scenarios single-threaded; the kernel uses every numba thread for batches (the 1,000 batch is also
+timed on one thread: the parallel efficiency). Best of ``repeats`` runs.
 """
 
 from __future__ import annotations
@@ -75,6 +76,15 @@ def run(quick: bool = False) -> dict:
         dt_c = best_time(lambda sub=sub, sim=sc.simulation: run_c(sub, sim), repeats)
         c_rates[str(n)] = m * sc.simulation.n_steps / dt_c
         durations[str(n)] = dur
+        if n == 1_000:  # parallel efficiency: the same batch on one thread
+            threads = numba.get_num_threads()
+            numba.set_num_threads(1)
+            try:
+                dt1 = best_time(lambda arrays=arrays, sim=sc.simulation: run_packed(arrays, sim, record=False), repeats)
+            finally:
+                numba.set_num_threads(threads)
+            res["batch_1000_one_thread_steps_per_s"] = n * sc.simulation.n_steps / dt1
+            res["thread_scaling_1000"] = rates[str(n)] / res["batch_1000_one_thread_steps_per_s"]
     res["closed_loop_steps_per_s"] = rates
     res["c_steps_per_s_by_batch"] = c_rates
     res["c_reference_steps_per_s"] = max(c_rates.values())
@@ -95,8 +105,14 @@ def table(res: dict) -> str:
                      f"{res['ratio_to_c'][n]:>10.2f}")  # fmt: skip
     lines.append(
         f"single 1000 s run (100,000 samples): kernel {res['single_run_20000_steps_s'] * 1e3:.1f} ms, "
-        f"C {res['c_single_run_20000_steps_s'] * 1e3:.1f} ms ({res['single_run_ratio_to_c']:.1f}x C's time)"
+        f"C {res['c_single_run_20000_steps_s'] * 1e3:.1f} ms ({res['single_run_ratio_to_c']:.2f}x C's time)"
     )
+    if "thread_scaling_1000" in res:
+        scale, threads = res["thread_scaling_1000"], res["threads"]
+        lines.append(
+            f"batch of 1000 on one thread {res['batch_1000_one_thread_steps_per_s']:.3g} steps/s: {threads} "
+            f"threads scale it {scale:.2f}x (efficiency {scale / threads:.0%})"
+        )
     return "\n".join(lines)
 
 
