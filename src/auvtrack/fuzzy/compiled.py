@@ -258,8 +258,8 @@ def eval_table(bank, s, e, ec):
         Crisp output in the output variable's units.
     """
     s = max(s, 0)  # a system index is never negative: without the wraparound the bank's shapes are not reloaded
-    tab = bank.tables[s]
-    n = tab.shape[0]
+    tab = bank.tables
+    n = tab.shape[1]
     e0, e1 = bank.in_range[s, 0, 0], bank.in_range[s, 0, 1]
     c0, c1 = bank.in_range[s, 1, 0], bank.in_range[s, 1, 1]
     fe = (_clamp(e, e0, e1) - e0) / (e1 - e0) * (n - 1)
@@ -269,8 +269,8 @@ def eval_table(bank, s, e, ec):
     j = max(min(int(fc), n - 2), 0)
     te = fe - i
     tc = fc - j
-    return (1.0 - te) * ((1.0 - tc) * tab[i, j] + tc * tab[i, j + 1]) + te * (
-        (1.0 - tc) * tab[i + 1, j] + tc * tab[i + 1, j + 1]
+    return (1.0 - te) * ((1.0 - tc) * tab[s, i, j] + tc * tab[s, i, j + 1]) + te * (
+        (1.0 - tc) * tab[s, i + 1, j] + tc * tab[s, i + 1, j + 1]
     )
 
 
