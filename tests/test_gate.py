@@ -380,3 +380,27 @@ def test_report_to_dict_and_summary(plant):
     assert set(d["margins"]) == {"speed", "pitch"}
     assert "FAILED (unstable)" in report.summary()
     assert any("psi, v, r" in n for n in report.notes)  # the uncontrolled lateral channel is named
+
+
+def test_frequency_response_of_a_defective_loop_matches_python_control():
+    # Jordan blocks (a double pole at 0.6, a pure three-sample delay) are not diagonalisable: the Schur path
+    control = pytest.importorskip("control")
+    from auvtrack.control.gate.margins import OpenLoop
+
+    a = np.zeros((6, 6))
+    a[0, 0] = a[1, 1] = 0.6
+    a[0, 1] = 1.0
+    a[2, 3] = a[3, 4] = 1.0
+    a[5, 5] = 0.95
+    rng = np.random.default_rng(7)
+    b, c = rng.normal(size=(6, 1)), rng.normal(size=(1, 6))
+    ts = 0.01
+    ol = OpenLoop("test", a, b, c)
+    assert ol._modal is None  # the case under test
+    w = np.geomspace(1e-3, math.pi, 300) / ts
+    ours = ol.frequency_response(w, ts)
+    ref = control.ss(a, b, -c, 0.0, ts)(np.exp(1j * w * ts))  # L(z) = -c (zI - a)^-1 b
+    np.testing.assert_allclose(ours, np.ravel(ref), rtol=1e-11)
+    # a single point (a root search's) gives the grid's bits: the signs at a bracket agree
+    for k in (0, 137, 299):
+        assert ol.frequency_response(w[k : k + 1], ts)[0] == ours[k]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 import scipy.optimize
 
 __all__ = ["LoopMargins", "OpenLoop", "loop_margins"]
@@ -39,11 +40,19 @@ class OpenLoop:
         residues = (self.c.ravel() @ vec) * np.linalg.solve(vec, self.b.ravel())
         return lam, residues
 
+    @functools.cached_property
+    def _schur(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Complex Schur form ``a = Q T Q^H``: ``(T, Q^H b, Q^T c)``, for loops that are not diagonalisable."""
+        t, q = scipy.linalg.schur(self.a.astype(complex), output="complex")
+        return t, q.conj().T @ self.b.ravel(), q.T @ self.c.ravel()
+
     def frequency_response(self, omega: np.ndarray, sample_time: float) -> np.ndarray:
         """``L(exp(j omega Ts))`` at angular frequencies ``omega`` [rad/s], shape like ``omega``.
 
         Evaluated in modal form, ``-sum_i r_i / (z - lambda_i)`` (O(n) per frequency instead of a linear solve,
-        which made the margins the gate's bottleneck), or by a solve per frequency when ``a`` is nearly defective.
+        which made the margins the gate's bottleneck), or, when ``a`` is nearly defective, by back substitution in
+        its Schur form over all frequencies at once (O(n^2) per frequency; a stacked LU solve per frequency took
+        24 ms for the 1,000-point grid of a loop, most of the gate's time).
 
         Parameters
         ----------
@@ -63,11 +72,14 @@ class OpenLoop:
         if modal is not None:
             lam, residues = modal
             return -(residues[None, :] / (z[:, None] - lam[None, :])).sum(axis=1)
+        # The grid and the root search's single points give the same bits (elementwise products summed per row, not
+        # a matrix product whose kernel depends on the number of rows), so the signs they see at a bracket agree.
         n = self.a.shape[0]
-        m = z[:, None, None] * np.eye(n)[None] - self.a[None]
-        rhs = np.broadcast_to(self.b.reshape(1, n, 1), (z.size, n, 1))
-        x = np.linalg.solve(m, rhs)[..., 0]
-        return -(x @ self.c.ravel())
+        t, u, w = self._schur
+        y = np.empty((z.size, n), dtype=complex)  # (z I - T) y = Q^H b, row by row from the bottom
+        for i in range(n - 1, -1, -1):
+            y[:, i] = (u[i] + (y[:, i + 1 :] * t[i, i + 1 :]).sum(axis=1)) / (z - t[i, i])
+        return -(y * w).sum(axis=1)
 
 
 @dataclass(frozen=True)
