@@ -7,6 +7,8 @@ import json
 import os
 import subprocess
 import sys
+import threading
+import time
 
 import numba
 import numpy as np
@@ -87,3 +89,32 @@ def test_a_paper_run_compiles_no_remus_code(tmp_path):
     assert counts["paper batch loop"] == 1 and counts["paper DFFL"] == 1
     assert counts["REMUS batch loop"] == counts["REMUS DFFL"] == 0
     assert counts["REMUS rhs"] == counts["REMUS inverse"] == 0
+
+
+def test_a_failing_chunk_stops_the_other_threads_and_is_raised(monkeypatch):
+    from types import SimpleNamespace
+
+    from auvtrack.model.registry import MODEL_PAPER5
+    from auvtrack.sim import kernel
+
+    done, lock = [], threading.Lock()
+
+    def fake_loop(lo, hi, *arrays):  # stands for the compiled loop: records its chunks, fails on one
+        time.sleep(0.02)
+        with lock:
+            done.append(lo)
+        if lo == 8:
+            raise FloatingPointError("chunk 8")
+
+    monkeypatch.setitem(kernel._BATCH_LOOPS, MODEL_PAPER5, fake_loop)
+    n = 64  # 2 threads x 8 chunks of 4 runs
+    args = [None] * 20
+    args[0], args[5] = np.zeros((n, 10)), SimpleNamespace(out_grid=np.zeros((1, 3)))
+    before = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        with pytest.raises(FloatingPointError, match="chunk 8"):
+            kernel.run_batch(MODEL_PAPER5, *args)
+    finally:
+        numba.set_num_threads(before)
+    assert 8 in done and len(done) < 16  # the threads stopped taking chunks after the failure

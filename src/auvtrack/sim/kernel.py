@@ -34,7 +34,8 @@ from __future__ import annotations
 
 import itertools
 import math
-from concurrent.futures import ThreadPoolExecutor
+import threading
+from concurrent.futures import ThreadPoolExecutor, wait
 from functools import lru_cache
 
 import numba
@@ -768,12 +769,18 @@ def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid,
     n, n_x = x0.shape
     fz_size = exact_work_size.py_func(bank)  # the same formula, without compiling a call for Python
 
+    stop = threading.Event()  # set when the caller is interrupted or a thread failed: no new chunks are taken
+
     def work_through(chunks, n_chunks, size):
         scratch = (np.zeros((9, max(n_x, 3))), np.zeros((N_LOOPS, N_CS)), np.empty(fz_size),
                    np.zeros((2, N_GSTATE)), np.zeros(N_NAVSTATE), np.zeros((2, N_VIEW)), np.zeros(n_x))  # fmt: skip
-        while (c := next(chunks)) < n_chunks:
-            loop(c * size, min(n, (c + 1) * size), x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid, nav,
-                 ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc, final, *scratch)  # fmt: skip
+        while not stop.is_set() and (c := next(chunks)) < n_chunks:
+            try:
+                loop(c * size, min(n, (c + 1) * size), x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid,
+                     nav, ts, n_sub, n_steps, rec_every, rec_s, rec_g, acc, final, *scratch)  # fmt: skip
+            except BaseException:
+                stop.set()
+                raise
 
     n_threads = max(1, min(numba.get_num_threads(), n))
     size = max(1, math.ceil(n / (n_threads * _CHUNK_PER_THREAD)))
@@ -782,5 +789,11 @@ def run_batch(model, x0, vp, vc, act, ctl, bank, refs, ref_idx, dist, cur, guid,
     if n_threads == 1:
         work_through(chunks, n_chunks, size)
         return
-    for f in [_thread_pool(n_threads).submit(work_through, chunks, n_chunks, size) for _ in range(n_threads)]:
-        f.result()
+    futures = [_thread_pool(n_threads).submit(work_through, chunks, n_chunks, size) for _ in range(n_threads)]
+    try:
+        for f in futures:
+            f.result()
+    except BaseException:  # Ctrl-C or a failed chunk: the other threads finish the chunk they run, then stop
+        stop.set()
+        wait(futures)  # so that nothing writes into the caller's arrays after this returns
+        raise
