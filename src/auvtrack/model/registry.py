@@ -1,10 +1,11 @@
 """The vehicle models the kernel knows, and the compiled dispatch on a model's code.
 
-Adding a model is a module with the functions of :mod:`auvtrack.model.paper5dof` and one branch in each
-dispatcher below (the kernel is compiled once for all models; the branch on a constant code costs nothing
-measurable against the model's arithmetic). Numba cannot cache a kernel that closes over, or receives, a
-model's functions (closures and dispatcher arguments are recompiled in every process), so dispatch on an
-integer code is what keeps the cold start cached.
+Adding a model is a module with the functions of :mod:`auvtrack.model.paper5dof`, one branch in each
+dispatcher below and its code in the per-model copies (``_batch_loop_for`` in :mod:`auvtrack.sim.kernel`,
+``DFFL_BY_MODEL`` in :mod:`auvtrack.control.dffl`). The kernel is compiled per model as a closure over the model's
+integer code: numba caches a closure over an integer (keyed by its value) and prunes the branches of the inlined
+dispatchers below on that constant, so a run compiles only its model's code. A closure over, or an argument of,
+a model's *functions* would not do: numba recompiles those in every process.
 """
 
 from __future__ import annotations
