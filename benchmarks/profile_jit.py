@@ -343,7 +343,7 @@ _BY_FUNCTION = {
     "loop_command": GROUPS[1], "move": GROUPS[5],
 }  # fmt: skip
 
-# lines of the loop bodies (_simulate_core, control_sample, C simulate_one) by what the statement calls or touches
+# lines of the loop bodies (kernel batch_loop, control_sample, C simulate_one) by what the statement calls or touches
 _BY_TEXT = (
     ("guidance_sample", GROUPS[3]), ("atan2", GROUPS[3]), ("psi_ref = r[", GROUPS[3]), ("G_MODE", GROUPS[3]),
     ("G_MIN_DIST", GROUPS[3]),

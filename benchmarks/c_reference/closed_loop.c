@@ -1,5 +1,5 @@
 /*
- * C reference of auvtrack's closed-loop step (src/auvtrack/sim/kernel.py `simulate_one`), for benchmarks.
+ * C reference of auvtrack's closed-loop step (src/auvtrack/sim/kernel.py `_batch_loop_for`), for benchmarks.
  *
  * The same step as the compiled kernel, written once more in plain C99 so that `python -m benchmarks` can
  * compare the kernel with what a C compiler makes of the same arithmetic: pursuit guidance -> PID / fuzzy

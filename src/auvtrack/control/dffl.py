@@ -24,6 +24,7 @@ from numba import njit
 
 from auvtrack.control.laws import CP, wrap_angle
 from auvtrack.model.registry import (
+    MODEL_CODES,
     MODEL_HORIZONTAL3,
     MODEL_PAPER5,
     MODEL_REMUS100,
@@ -134,8 +135,11 @@ def _dffl_for(model):
 
 
 #: the laws compiled per model code, for Python callers: ``DFFL_BY_MODEL[code](k, cp, p, s, ref, ref', ref'')``
-DFFL_BY_MODEL = {m: _dffl_for(m) for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)}
-_DFFL_PAPER5, _DFFL_HORIZONTAL3, _DFFL_REMUS100 = DFFL_BY_MODEL.values()  # named: the dispatch below calls globals
+DFFL_BY_MODEL = {m: _dffl_for(m) for m in MODEL_CODES}
+# named: the dispatch below calls globals
+_DFFL_PAPER5, _DFFL_HORIZONTAL3, _DFFL_REMUS100 = (
+    DFFL_BY_MODEL[m] for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)
+)
 
 
 @njit(cache=True, inline="always")

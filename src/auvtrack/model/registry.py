@@ -147,16 +147,6 @@ def vehicle_outputs(model, s):
 
 
 @njit(cache=True, _nrt=False)
-def surge_sway_rows(model):
-    """State rows of the surge and sway velocities of model ``model`` (where body accelerations enter)."""
-    if model == MODEL_HORIZONTAL3:
-        return horizontal3dof.STATE.u, horizontal3dof.STATE.v
-    if model == MODEL_REMUS100:
-        return remus100.STATE.u, remus100.STATE.v
-    return paper5dof.STATE.u, paper5dof.STATE.v
-
-
-@njit(cache=True, _nrt=False)
 def current_rows(model):
     """State rows ``(x, y, z, u, v, w)`` of model ``model`` (-1 where it has none): where a current enters."""
     if model == MODEL_HORIZONTAL3:

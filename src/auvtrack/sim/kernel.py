@@ -73,13 +73,10 @@ from auvtrack.integrals import abs_interval_integral
 from auvtrack.layout import fields, layout, size
 from auvtrack.model.actuators import ACT, actuator_step, plane_gain
 from auvtrack.model.registry import (
-    MODEL_HORIZONTAL3,
-    MODEL_PAPER5,
-    MODEL_REMUS100,
+    MODEL_CODES,
     current_rows,
     ground_velocity,
     state_size,
-    surge_sway_rows,
     vehicle_attitude,
     vehicle_outputs,
     vehicle_rhs,
@@ -187,12 +184,12 @@ MAX_PITCH = math.radians(85.0)  # psi' = r / cos(theta) is singular at 90 deg
 @njit(cache=True, _nrt=False, inline="always")
 def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
     """d(state)/dt of the model in the current and the waves into ``out`` (inlined once, in :func:`rk4_step`)."""
+    ix, iy, iz, iu, iv, iw = current_rows(model)  # where the current and the waves enter
     still = vcn == 0.0 and vce == 0.0 and vcd == 0.0
     x = s  # still water: the model sees the state itself
     if not still:  # the hydrodynamics see nu_r = nu - R^T v_c (auvtrack.disturbance.current)
         phi, theta, psi, pr, q, r = vehicle_attitude(model, s)
         uc, vc, wc = body_current(vcn, vce, vcd, phi, theta, psi)
-        ix, iy, iz, iu, iv, iw = current_rows(model)
         for i in range(s.shape[0]):
             rel[i] = s[i]
         rel[iu] -= uc
@@ -211,7 +208,6 @@ def _rhs(model, t, s, tau_u, tau_q, tau_r, p, d, t0, vcn, vce, vcd, rel, out):
         if iw >= 0:
             out[iw] += q * uc - pr * vc
     au, av = wave_acceleration(d, t, s[0], t0)
-    iu, iv = surge_sway_rows(model)
     out[iu] += au
     out[iv] += av
 
@@ -585,8 +581,8 @@ def _batch_loop_for(model):
             sv = sv_buf if sensing else s
             x, y, _, _, psi, _, _, _, _, _ = vehicle_outputs(model, s)
             guidance_init(g, gs, x, y, psi)
-            guidance_init(g, gs_both[1], x, y, psi)
             if sensing:
+                guidance_init(g, gt, x, y, psi)  # the truth's own state (without sensors gt is gs)
                 _view_into(model, s, truth)
                 navigation_init(nav, ns, truth)
             act[0], act[1], act[2] = a[ACT.init_u], a[ACT.init_d], a[ACT.init_r]  # trim (or zero: cold start)
@@ -703,7 +699,7 @@ def _batch_loop_for(model):
     return batch_loop
 
 
-_BATCH_LOOPS = {m: _batch_loop_for(m) for m in (MODEL_PAPER5, MODEL_HORIZONTAL3, MODEL_REMUS100)}
+_BATCH_LOOPS = {m: _batch_loop_for(m) for m in MODEL_CODES}
 # runs per chunk a thread takes at a time: small enough that threads finish together when runs stop early (diverged)
 _CHUNK_PER_THREAD = 8
 
