@@ -35,10 +35,15 @@ will be applied to:
 | q, r | rad/s | pitch and yaw rates |
 | theta | rad | pitch |
 | psi | rad | heading, wrapped to (-pi, pi] |
-| ``prev_LOOP`` | action | the previous action of each controlled loop (0 at the start of an episode) |
+| ``prev_LOOP`` | action | what each controlled loop's previous action applied, in action units (see below) |
 
 Entries a vehicle model does not have are 0 (the 3-DOF model has no w, q, theta); non-finite values (a diverged
-state) are written as 0.
+state) are written as 0. ``prev_LOOP`` is the command that was applied, not the raw action: an action inside the
+loop's range is observed as itself, one beyond it (``1e6``, ``inf``) as the bound it was clipped to, over the
+action scale (normalised: +-1 for a symmetric range; physical: the bound in N, N m or rad); it is 0 at the start
+of an episode. A NaN action is applied as given: the commands and the vehicle's state become NaN, the step
+terminates (divergence) with the penalty, and its ``prev_LOOP`` entry is 0 like every non-finite value, so the
+observation is always finite (a ``NormalizeObservation`` of the vector env is not poisoned).
 
 **Reward, termination, truncation** (of the step from sample k to k+1; the errors are those of sample k+1, the
 commands those applied over the step):

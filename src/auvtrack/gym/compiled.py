@@ -43,6 +43,7 @@ from auvtrack.sim.kernel import (
     guidance_sample,
     pitch_reference,
     plant_sample,
+    water_speed,
 )
 
 # per-environment scalar state (rows of ES)
@@ -86,7 +87,7 @@ N_TASK = size(TASK)
 OBS = layout(
     "Observation",
     [
-        ("e_speed", "m/s", "speed error u_ref - u"),
+        ("e_speed", "m/s", "speed error through the water u_ref - u_w (the kernel's speed loop)"),
         ("e_depth", "m", "depth error z_ref - z (positive: the reference is deeper)"),
         ("e_pitch", "rad", "pitch error theta_ref - theta"),
         ("e_heading", "rad", "heading error wrap(psi_ref - psi), in (-pi, pi]"),
@@ -114,7 +115,7 @@ def _finite(x):
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _observe(model, ctl, bank, ref, g, task, ts, s, cs, fz, gs, es, obs):
+def _observe(model, ctl, bank, ref, g, task, ts, s, cs, fz, gs, es, obs, cu):
     """Guidance and the depth loop at the current sample, the errors, and the observation; returns out-of-bounds."""
     k = int(es[ES.k])
     r = ref[min(k, ref.shape[0] - 1)]  # after the last sample (truncation) the references hold their last value
@@ -127,7 +128,7 @@ def _observe(model, ctl, bank, ref, g, task, ts, s, cs, fz, gs, es, obs):
     else:
         theta_ref = es[ES.theta_ref]  # the policy's pitch reference of the previous sample
     es[ES.psi_ref] = psi_ref
-    e_speed = r[REF.u] - u
+    e_speed = r[REF.u] - water_speed(model, s, cu, es[ES.cur_speed], es[ES.cur_dir])  # as the kernel's loop
     e_pitch = theta_ref - theta
     e_head = wrap_angle(psi_ref - psi)
     es[ES.e + LOOP.speed], es[ES.e + LOOP.depth] = e_speed, e_depth
@@ -166,16 +167,31 @@ def _reset(model, a, ctl, bank, ref, d, g, task, ts, x0, cu, s, cs, fz, gs, es, 
     es[ES.theta_ref] = y[3]  # a policy-owned depth loop starts by holding the initial pitch
     for j in range(obs.shape[0]):
         obs[j] = 0.0  # the previous action of a fresh episode is zero
-    _observe(model, ctl, bank, ref, g, task, ts, s, cs, fz, gs, es, obs)
+    _observe(model, ctl, bank, ref, g, task, ts, s, cs, fz, gs, es, obs, cu)
+
+
+@njit(cache=True, inline="always")
+def _applied(action, scale, command):
+    """The ``command`` made of ``action`` (``action * scale``, clipped) in action units, finite (non-finite: 0).
+
+    Inside the loop's range the action itself, exactly (``action * scale / scale`` may differ from it by an ulp);
+    clipped, the bound over the scale; NaN (which propagates through the clip and diverges the vehicle) as 0,
+    the rule of the observation for non-finite values.
+    """
+    if command == action * scale:
+        return _finite(action)
+    return _finite(command / scale)
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, cu, action, s, work, cs, fz, gs, es, rng, i):
+def _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, cu, action, s, work, cs, fz, gs, es, rng, i,
+             prev):  # fmt: skip
     """Apply the action for the current sample and integrate to the next; returns (diverged, effort cost).
 
     The scenario's own loops, the actuators, anti-windup and the integration are the kernel's
     (:func:`auvtrack.sim.kernel.control_sample`, :func:`~auvtrack.sim.kernel.plant_sample`); the policy owns the
-    loops its actions drive.
+    loops its actions drive. ``prev[j]`` receives what action ``j`` applied (:func:`_applied`): the next
+    observation's previous-action entries.
     """
     act = es[ES.act : ES.act + 3]
     achievable = work[6, 0:3]
@@ -188,6 +204,7 @@ def _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, cu, action,
         sd = ctl[LOOP.depth]
         theta_ref = _clamp(action[jd] * task[TASK.scale + LOOP.depth], sd[CP.lo], sd[CP.hi])
         es[ES.theta_ref] = theta_ref
+        prev[jd] = _applied(action[jd], task[TASK.scale + LOOP.depth], theta_ref)
         c = theta_ref / task[TASK.limit + LOOP.depth]
         effort += c * c
     else:
@@ -198,6 +215,7 @@ def _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, cu, action,
         if ja >= 0:
             row = ctl[lp]
             cmds[j] = _clamp(action[ja] * task[TASK.scale + lp], row[CP.lo], row[CP.hi])
+            prev[ja] = _applied(action[ja], task[TASK.scale + lp], cmds[j])
             c = cmds[j] / task[TASK.limit + lp]
             effort += c * c
     owned = (task[TASK.action_of + INNER_LOOPS[0]] >= 0, task[TASK.action_of + INNER_LOOPS[1]] >= 0,
@@ -229,11 +247,10 @@ def _step_range(lo, hi, model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, 
             TRUNC[i] = False
             continue
         action = actions[i]
+        # the previous-action entries: what was applied (clipped, finite), not the raw action
         diverged, effort = _advance(model, p, pc, a, ctl, bank, ref, d, g, task, ts, n_sub, CU[i], action, S[i], W,
-                                    CSt[i], FZ, GS[i], es, RNG, i)  # fmt: skip
-        for j in range(action.shape[0]):
-            obs[n_base + j] = action[j]
-        out = _observe(model, ctl, bank, ref, g, task, ts, S[i], CSt[i], FZ, GS[i], es, obs)
+                                    CSt[i], FZ, GS[i], es, RNG, i, obs[n_base:])  # fmt: skip
+        out = _observe(model, ctl, bank, ref, g, task, ts, S[i], CSt[i], FZ, GS[i], es, obs, CU[i])
         terminated = diverged or out
         if terminated:
             REW[i] = -task[TASK.penalty]
