@@ -78,19 +78,22 @@ def _rot_t(phi, theta, psi, v):
 
 @pytest.mark.parametrize("name", list(MODELS))
 def test_constant_current_carries_a_drifting_vehicle_at_its_ned_velocity(name):
-    """Level, neutrally buoyant, moving with the water, no inputs: no hydrodynamic force, NED drift = v_c."""
+    """Level, neutrally buoyant, at rest in the water, no inputs: no hydrodynamic force, NED drift = v_c.
+
+    The initial body velocities are through the water (zero here): the state starts over ground at R^T v_c.
+    """
     vm = MODELS[name]
     names = vm.state_names
     current = Current(speed=0.6, direction_deg=-120.0, vertical=0.15)
     v_c = current.ned() if "z" in names else current.ned() * [1.0, 1.0, 0.0]  # the 3-DOF model has no heave
     x0 = np.zeros(vm.n_states)
     x0[names.index("psi")] = 0.9
+    sim = Simulation(duration=20.0, sample_time=0.1, substeps=1)
+    r = run_batch_specs([_spec(name, x0, current)], sim)[0]
     nu_c = _rot_t(0.0, 0.0, 0.9, current.ned())
     for i, a in enumerate("uvw"):
         if a in names:
-            x0[names.index(a)] = nu_c[i]
-    sim = Simulation(duration=20.0, sample_time=0.1, substeps=1)
-    r = run_batch_specs([_spec(name, x0, current)], sim)[0]
+            np.testing.assert_allclose(r[a][0], nu_c[i], rtol=0, atol=1e-12)  # over ground: the water's velocity
     for i, a in enumerate("xyz"):
         if a in names:
             np.testing.assert_allclose(r[a], v_c[i] * r.time, rtol=0, atol=1e-9)
@@ -101,15 +104,20 @@ def test_constant_current_carries_a_drifting_vehicle_at_its_ned_velocity(name):
 
 @pytest.mark.parametrize("name", ["paper5dof", "horizontal3dof"])
 def test_a_vehicle_released_at_rest_is_carried_toward_the_current(name):
-    """From rest in a constant horizontal current, the relative speed |v - v_c| decays monotonically to ~0.
+    """From rest over ground in a constant horizontal current, the relative speed |v - v_c| decays monotonically to ~0.
 
-    The paper's vehicle is level and neutral, so only drag acts (surge and sway time constants m/d of a few s).
+    The paper's vehicle is level and neutral, so only drag acts (surge and sway time constants m/d of a few s). At
+    rest over ground means moving through the water at -R^T v_c (heading 0: minus the current's NED components).
     """
     vm = MODELS[name]
     current = Current(speed=0.8, direction_deg=45.0)
     v_c = current.ned()[:2]
+    names = vm.state_names
+    x0 = np.zeros(vm.n_states)
+    x0[names.index("u")], x0[names.index("v")] = -v_c
     sim = Simulation(duration=40.0, sample_time=0.1, substeps=1)
-    r = run_batch_specs([_spec(name, np.zeros(vm.n_states), current)], sim)[0]
+    r = run_batch_specs([_spec(name, x0, current)], sim)[0]
+    assert r["u"][0] == 0.0 and r["v"][0] == 0.0  # the state starts at rest over ground
     v_ned = np.stack([np.diff(r["x"]), np.diff(r["y"])], axis=1) / 0.1
     gap = np.linalg.norm(v_ned - v_c, axis=1)
     assert gap[0] > 0.7

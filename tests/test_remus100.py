@@ -226,7 +226,9 @@ def test_the_gate_verdict_on_remus_agrees_with_the_simulation():
         (spec,) = scenario_runs(sc, ["PID"], check_stability=False)
         r = run_batch_specs([spec], sc.simulation)[0]
         theta, t = r["theta"], r.time
-        growth[kp] = np.ptp(theta[(t > 140) & (t < 180)]) / np.ptp(theta[(t > 20) & (t < 60)])
+        # against the first 10 s: at 1.5 m/s through the water (the trimmed start) the stern plane's authority
+        # makes kp = 50 saturate into its limit cycle within ~20 s, so a later window would compare two saturated ones
+        growth[kp] = np.ptp(theta[(t > 140) & (t < 180)]) / np.ptp(theta[t < 10])
     assert growth[5.0] < 0.5 < 2.0 < growth[50.0]
 
 

@@ -135,6 +135,7 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
         guidance_sample,
         pitch_reference,
         plant_sample,
+        water_speed,
     )  # fmt: skip
     from auvtrack.sim.runner import pack_runs
 
@@ -172,7 +173,8 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
     for k in range(n_steps):
         t = k * ts
         r = ref[k]
-        _, _, z, theta, psi, u = vehicle_outputs(model, s)[:6]
+        _, _, z, theta, psi = vehicle_outputs(model, s)[:5]
+        u = water_speed(model, s, cu, cur_speed, cur_dir)  # the speed loop measures the surge through the water
         psi_ref, z_ref, theta_input = guidance_sample(model, s, g, gs, ctl, r, ts)
         theta_ref = None if exported[depth] else pitch_reference(model, s, ctl, cs, bank, z_ref, theta_input, ts, fz)
         given = {"u_ref": r[REF.u], "u": u, "z_ref": z_ref, "z": z, "theta_ref": theta_ref, "theta": theta,

@@ -59,6 +59,24 @@ def relative_state(state, model: str | VehicleModel, current=None) -> np.ndarray
     return _shifted_by_current(state, vehicle_model(model), current, -1.0)
 
 
+def ground_state(state, model: str | VehicleModel, current=None) -> np.ndarray:
+    """The state with its body velocities over ground: ``nu_r + R(Theta)^T v_c`` (a copy).
+
+    The inverse of :func:`relative_state`. A scenario's initial body velocities are relative to the water; the
+    model's state is over ground.
+
+    Parameters
+    ----------
+    state : array_like, shape (n_states,)
+        The model's state with its body velocities relative to the water [m/s].
+    model : str or VehicleModel
+        The vehicle model.
+    current : array_like, shape (3,), optional
+        Ocean current in NED [m/s] (None: still water, the state is returned as is).
+    """
+    return _shifted_by_current(state, vehicle_model(model), current, 1.0)
+
+
 def _shifted_by_current(state, vm: VehicleModel, current, sign: float) -> np.ndarray:
     """A copy of ``state`` with ``sign * R(Theta)^T v_c`` added to its body velocities (-1: absolute -> relative)."""
     from auvtrack.disturbance.current import body_current
@@ -78,17 +96,20 @@ def trim_inputs(params, state, model: str | VehicleModel = PAPER_5DOF, *, curren
     """Inputs that hold the body velocities of ``state`` steady (the trim of a trimmed start).
 
     Derived from the model's own ``rhs``, not re-typed. In a current the trim holds the flow relative to the
-    water steady (the velocities of ``state`` minus the current). For a model whose inputs enter affinely (the
-    paper's) ``tau = argmin |f_nu(state, 0) + B_nu tau|`` (least squares; exact when the velocities can be held by
-    the three actuated degrees of freedom, e.g. straight flight at any speed and pitch); otherwise (REMUS: thrust
-    ~ n|n|, fin lift ~ U^2 delta) :func:`scipy.optimize.least_squares` from that linear guess.
+    water steady (the velocities of ``state``, over ground, minus the current): a scenario's trimmed start is the
+    trim at its initial velocities through the water (:func:`ground_state` makes the state over ground). For a
+    model whose inputs enter affinely (the paper's) ``tau = argmin |f_nu(state, 0) + B_nu tau|`` (least squares;
+    exact when the velocities can be held by the three actuated degrees of freedom, e.g. straight flight at any
+    speed and pitch); otherwise (REMUS: thrust ~ n|n|, fin lift ~ U^2 delta) :func:`scipy.optimize.least_squares`
+    from that linear guess.
 
     Parameters
     ----------
     params : VehicleParams or Remus100Params
         The vehicle (ignored when ``packed`` is given).
     state : array_like, shape (n_states,)
-        The model's state (5-DOF: ``[x, y, z, theta, psi, u, v, w, q, r]``; m, rad, m/s, rad/s).
+        The model's state (5-DOF: ``[x, y, z, theta, psi, u, v, w, q, r]``; m, rad, m/s, rad/s), velocities over
+        ground.
     model : str or VehicleModel
         The vehicle model.
     current : array_like, shape (3,), optional

@@ -109,11 +109,18 @@ class VehicleSpec(Config):
 class Initial(Config):
     """Initial state (angles in degrees at this boundary) and how the autopilot starts.
 
+    Positions are in NED [m], angles zyx Euler [deg], angular rates p, q, r [rad/s]. The body velocities u, v, w
+    [m/s] are **through the water** (relative to it), what a vehicle's speed loop measures (a DVL in water-track
+    mode, a propeller model): in a current (``[disturbance.current]``) the simulated state is over ground, and its
+    initial velocities are these plus the current's body components at t = 0 (``R(Theta)^T v_c``). In still water
+    the two are the same.
+
     ``start = "trim"`` (default): the run starts in trim at the initial state. The actuators hold the forces and
-    moments that keep the initial velocities steady (:func:`auvtrack.model.trim_inputs`), every integrator (PID,
-    FAPID) and incremental FLC starts from that command, and the depth loop from the initial pitch, so nothing
-    moves until a reference does. ``"cold"``: integrators and actuators start at zero (the first version's
-    behaviour: a vehicle at cruise speed with zero thrust first slows down).
+    moments that keep the initial velocities through the water steady in the current at t = 0
+    (:func:`auvtrack.model.trim_inputs`), every integrator (PID, FAPID) and incremental FLC starts from that
+    command, and the depth loop from the initial pitch, so nothing moves until a reference does (a current across
+    the vehicle still pushes its unactuated sway and heave). ``"cold"``: integrators and actuators start at zero
+    (the first version's behaviour: a vehicle at cruise speed with zero thrust first slows down).
     """
 
     start: Literal["trim", "cold"] = Field("trim", description="Trimmed (bumpless) or cold start.")
@@ -123,9 +130,9 @@ class Initial(Config):
     phi_deg: float = 0.0
     theta_deg: float = 0.0
     psi_deg: float = 0.0
-    u: float = 0.0
-    v: float = 0.0
-    w: float = 0.0
+    u: float = Field(0.0, description="Surge speed through the water [m/s] (over ground: plus the current's).")
+    v: float = Field(0.0, description="Sway speed through the water [m/s].")
+    w: float = Field(0.0, description="Heave speed through the water [m/s].")
     p: float = 0.0
     q: float = 0.0
     r: float = 0.0
@@ -150,9 +157,17 @@ class Initial(Config):
 
 
 class References(Config):
-    """Set-point profiles and the horizontal path."""
+    """Set-point profiles and the horizontal path.
 
-    speed: Profile = Profile(kind="constant", value=0.0)
+    The speed reference is a surge speed **through the water** [m/s]: the speed loop measures and regulates
+    ``u - u_c`` (``u_c`` the current's surge component in the body frame), so in a current the speed over ground
+    differs by the current. The depth [m], heading and pitch [deg] references and the path are over ground (NED).
+    """
+
+    speed: Profile = Field(
+        Profile(kind="constant", value=0.0), description="Surge speed through the water [m/s] (what the speed loop "
+        "regulates; over ground it differs by the current)."
+    )  # fmt: skip
     depth: Profile = Profile(kind="constant", value=0.0)
     heading_deg: Profile = Profile(kind="constant", value=0.0)
     pitch_deg: Profile = Profile(kind="constant", value=0.0)

@@ -24,10 +24,17 @@ each sample. With sensors on (a packed :class:`~auvtrack.navigation.Sensors` per
 see the navigation's view of the state (measurements or the EKF's estimate); every score and recorded error is
 the truth's. With sensors off nothing of it is computed.
 
-Loops (rows of ``ctl``): 0 speed (u_ref - u -> tau_u), 1 depth outer (z_ref - z -> theta_ref, sign -1 so that a
+Loops (rows of ``ctl``): 0 speed (u_ref - u_w -> tau_u), 1 depth outer (z_ref - z -> theta_ref, sign -1 so that a
 deeper reference pitches the nose down), 2 pitch inner (theta_ref - theta -> tau_q via the stern plane),
 3 heading (wrap(psi_ref - psi) -> tau_r). A loop of type ``off`` gives zero (for the depth loop: theta_ref is taken
 from the reference instead).
+
+Speed through the water: the speed loop measures and regulates ``u_w = u - u_c``, the surge relative to the water
+(``u_c`` the current's surge component in the body frame, :func:`current_surge`), as a vehicle's speed loop does
+with a DVL in water-track mode or a propeller model; the model's state is over ground. With sensors on, the loop
+measures the navigation's surge estimate minus the true ``u_c`` (a water-relative speed sensor with the estimate's
+error). The scored and recorded speed error (``e_speed``, ``rms_e_speed``) is the truth's ``u_ref - u_w``: what the
+loop regulates. In still water ``u_c = 0`` and ``u_w`` is ``u`` itself, bit for bit.
 """
 
 from __future__ import annotations
@@ -88,7 +95,7 @@ from auvtrack.navigation.step import navigation_init, navigation_sample
 LOOP = layout(
     "Loops",
     [
-        ("speed", "-", "u_ref - u -> tau_u"),
+        ("speed", "-", "u_ref - u_w -> tau_u (u_w: surge through the water)"),
         ("depth", "-", "z_ref - z -> theta_ref (outer loop of the depth cascade)"),
         ("pitch", "-", "theta_ref - theta -> tau_q (inner loop)"),
         ("heading", "-", "wrap(psi_ref - psi) -> tau_r"),
@@ -138,7 +145,7 @@ SIG = layout(
         ("nav_y", "m", "east position the controllers saw"),
         ("nav_z", "m", "depth the controllers saw"),
         ("nav_psi", "rad", "heading the controllers saw"),
-        ("e_speed", "m/s", "speed error"),
+        ("e_speed", "m/s", "speed error through the water u_ref - u_w (u_w = u - u_c)"),
         ("e_depth", "m", "depth error"),
         ("e_pitch", "rad", "pitch error"),
         ("e_heading", "rad", "wrapped heading error"),
@@ -318,15 +325,36 @@ INNER_LOOPS = (LOOP.speed, LOOP.pitch, LOOP.heading)  # the loops actuator 0, 1,
 
 
 @njit(cache=True, _nrt=False)
-def _flow_speed(model, s, cu, speed, direction):
-    """Surge speed through the water [m/s]: u minus the current's surge component (u itself in still water)."""
-    u = vehicle_outputs(model, s)[5]
+def current_surge(model, s, cu, speed, direction):
+    """The current's surge component in the body frame u_c [m/s] at the attitude of ``s`` (0 in still water).
+
+    Parameters
+    ----------
+    model : int
+        Vehicle model code.
+    s : ndarray, shape (n_states,)
+        The model's state (its attitude).
+    cu : ndarray, shape (N_CURRENT,)
+        Packed current (its vertical component).
+    speed, direction : float
+        Horizontal current speed [m/s] and the direction it flows toward [rad] at this sample.
+    """
     if speed == 0.0 and cu[CURRENT.vertical] == 0.0:
-        return u
+        return 0.0
     phi, theta, psi, _, _, _ = vehicle_attitude(model, s)
     vcn, vce, vcd = current_ned(cu, speed, direction)
     uc, _, _ = body_current(vcn, vce, vcd, phi, theta, psi)
-    return u - uc
+    return uc
+
+
+@njit(cache=True, _nrt=False)
+def water_speed(model, s, cu, speed, direction):
+    """Surge speed through the water u_w = u - u_c [m/s] (u itself in still water, bit for bit).
+
+    What the speed loop regulates and the control surfaces' authority follows. Parameters as
+    :func:`current_surge`; the state's surge u is over ground.
+    """
+    return vehicle_outputs(model, s)[5] - current_surge(model, s, cu, speed, direction)
 
 
 # The per-sample pieces every closed loop shares: this kernel, the Gymnasium step (auvtrack.gym.compiled) and the
@@ -403,14 +431,17 @@ def control_sample(model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_di
 
     ``cmds[j]`` holds the given command of an ``owned[j]`` inner loop (actuator j serves ``INNER_LOOPS[j]``) and
     receives the others'; ``depth_owned`` skips the depth loop's integrator update (its output came from outside).
-    The loops' errors are those of the state the controllers see (``sv``); callers score the truth's.
+    The loops' errors are those of the state the controllers see (``sv``); callers score the truth's. The speed
+    loop measures the surge through the water: the seen surge minus the true current's surge component (without
+    sensors, :func:`water_speed` of ``s``); a DFFL speed loop, whose model knows no current, tracks
+    ``u_ref + u_c`` over ground, the same error ``u_ref - u_w``.
 
     Parameters
     ----------
     model : int
         Vehicle model code.
     s : ndarray, shape (n_states,)
-        The model's state (the flow over the stern plane).
+        The model's state (the flow over the stern plane, the current's surge component).
     sv : ndarray, shape (n_states,)
         The state the controllers see (``s`` itself without sensors; see :mod:`auvtrack.navigation`).
     pc : ndarray
@@ -438,12 +469,17 @@ def control_sample(model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_di
     depth_owned : bool
         The depth loop's output was given.
     """
-    _, _, _, theta, psi, u, _, _, _, _ = vehicle_outputs(model, sv)
+    _, _, _, theta, psi, u_seen, _, _, _, _ = vehicle_outputs(model, sv)
+    # a water-relative speed sensor (DVL water track, propeller model): the true current's component, so that with
+    # sensors on the measurement carries the estimate's surge error; 0.0 in still water (u - 0.0 is u, bit for bit)
+    u_c = current_surge(model, s, cu, cur_speed, cur_dir)
+    u = u_seen - u_c
     e_speed = u_ref - u
     e_pitch = theta_ref - theta
     e_head = wrap_angle(psi_ref - psi)
-    # one call site for the three loops (loop_command_into is inlined, once here)
-    errors, measured, refs_now = (e_speed, e_pitch, e_head), (u, theta, psi), (u_ref, theta_ref, psi_ref)
+    # one call site for the three loops (loop_command_into is inlined, once here); DFFL's inverse dynamics run on
+    # the seen (over-ground) state, so its surge reference is over ground: u_ref + u_c - u_seen = u_ref - u_w
+    errors, measured, dffl_refs = (e_speed, e_pitch, e_head), (u, theta, psi), (u_ref + u_c, theta_ref, psi_ref)
     for j in range(3):
         if owned[j]:
             continue
@@ -452,13 +488,13 @@ def control_sample(model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_di
         typ = row[CP.type]
         cmd = 0.0
         if typ == CT_DFFL:
-            rd, rdd = reference_rates(row, cs[lp], refs_now[j], ts)
-            cmd = _clamp(dffl_input(j, model, row, pc, sv, refs_now[j], rd, rdd), row[CP.lo], row[CP.hi])
+            rd, rdd = reference_rates(row, cs[lp], dffl_refs[j], ts)
+            cmd = _clamp(dffl_input(j, model, row, pc, sv, dffl_refs[j], rd, rdd), row[CP.lo], row[CP.hi])
         elif typ != CT_OFF:
             cmd = loop_command_into(row, cs[lp], bank, errors[j], measured[j], ts, fz)
         cmds[j] = cmd
     # actuators (the plane's authority follows the flow), then anti-windup with what they could apply
-    u_flow = _flow_speed(model, s, cu, cur_speed, cur_dir)
+    u_flow = water_speed(model, s, cu, cur_speed, cur_dir)
     tau_u, tau_q, tau_r = actuator_step(a, cmds[0], cmds[1], cmds[2], u_flow, act, ts, achievable)
     for j in range(3):
         lp = INNER_LOOPS[j]
@@ -592,14 +628,14 @@ def _batch_loop_for(model):
                 acc[i] = 0.0
             prev_u, prev_q, prev_r = (
                 act[0],
-                plane_gain(a, _flow_speed(model, s, cu, cur_speed, cur_dir)) * act[1],
+                plane_gain(a, water_speed(model, s, cu, cur_speed, cur_dir)) * act[1],
                 act[2],
             )
             prev_es = prev_ed = prev_ep = prev_eh = 0.0  # the errors at the previous sample (for the IAE)
             for k in range(n_steps):
                 t = k * ts
                 r = ref[k]
-                x, y, z, theta, psi, u, _, _, _, _ = vehicle_outputs(model, s)
+                x, y, z, theta, psi, _, _, _, _, _ = vehicle_outputs(model, s)
                 if sensing:  # what the controllers and the guidance see (auvtrack.navigation)
                     _view_into(model, s, truth)
                     navigation_sample(nav, ns, truth, k, ts, seen)
@@ -615,8 +651,9 @@ def _batch_loop_for(model):
                     model, s, sv, pc, a, ctl, cs, bank, fz, cu, cur_speed, cur_dir, r[REF.u], theta_ref, psi_ref, ts,
                     act, achievable, cmds, _NOT_OWNED, False,
                 )  # fmt: skip
-                # the scored errors are the truth's (the controllers' own are the same without sensors)
-                e_speed = r[REF.u] - u
+                # the scored errors are the truth's (the controllers' own are the same without sensors); the speed
+                # error is through the water (u_flow, the truth's u_w at this sample), as the speed loop regulates it
+                e_speed = r[REF.u] - u_flow
                 e_depth = z_scored - z
                 e_pitch = theta_ref - theta
                 e_head = wrap_angle(psi_ref - psi)

@@ -23,7 +23,7 @@ from auvtrack.guidance.config import Guidance
 from auvtrack.guidance.paths import Path
 from auvtrack.model.actuators import ACT, Actuators, plane_gain
 from auvtrack.model.interface import VehicleModel
-from auvtrack.model.linearize import trim_inputs
+from auvtrack.model.linearize import ground_state, trim_inputs
 from auvtrack.model.params import VehicleParams
 from auvtrack.model.registry import PAPER_5DOF
 from auvtrack.model.remus_params import Remus100Params
@@ -47,7 +47,7 @@ class RunSpec:
     model: VehicleParams | Remus100Params
     actuators: Actuators
     autopilot: Autopilot
-    x0: np.ndarray
+    x0: np.ndarray  # initial state, its body velocities through the water (pack_runs adds the current at t = 0)
     reference: np.ndarray
     waves: Waves = field(default_factory=Waves)
     current: Current = field(default_factory=Current)
@@ -67,15 +67,18 @@ class RunSpec:
 def start_state(spec: RunSpec) -> tuple[dict[str, float], tuple[float, float, float]]:
     """Trim command of each loop and initial actuator states ``(tau_u, delta, tau_r)`` of a run.
 
-    A trimmed start holds :func:`auvtrack.model.trim_inputs` of the plant at ``x0`` in the current (saturated to
-    the actuator limits), and the depth loop's output (the pitch reference) starts at the initial pitch; a cold
-    start is zero. Units are the actuators' (paper: N, rad, N m; REMUS: rpm, rad, rad).
+    A trimmed start holds :func:`auvtrack.model.trim_inputs` of the plant at ``x0``'s velocities through the water
+    in the current at t = 0 (saturated to the actuator limits, which follow the speed through the water), and the
+    depth loop's output (the pitch reference) starts at the initial pitch; a cold start is zero. Units are the
+    actuators' (paper: N, rad, N m; REMUS: rpm, rad, rad).
     """
     if spec.start != "trim":
         return {}, (0.0, 0.0, 0.0)
     a = spec.actuators
-    tau = trim_inputs(spec.plant, spec.x0, spec.vehicle_model, current=spec.current.ned())
-    u0 = float(spec.x0[spec.vehicle_model.state_names.index("u")])
+    current = spec.current.ned()
+    tau = trim_inputs(spec.plant, ground_state(spec.x0, spec.vehicle_model, current), spec.vehicle_model,
+                      current=current)  # fmt: skip
+    u0 = float(spec.x0[spec.vehicle_model.state_names.index("u")])  # through the water: the planes' flow
     limits = a.limits(u0)
     tau_u = min(max(float(tau[0]), -limits["tau_u"]), limits["tau_u"])
     tau_r = min(max(float(tau[2]), -limits["tau_r"]), limits["tau_r"])
@@ -150,7 +153,8 @@ def pack_runs(specs: Sequence[RunSpec]) -> dict[str, Any]:
     )
     return dict(
         model=vm,
-        x0=np.stack([np.asarray(s.x0, dtype=float) for s in specs]),
+        # the model's state is over ground: the initial velocities through the water plus the current at t = 0
+        x0=np.stack([ground_state(s.x0, vm, s.current.ned()) for s in specs]),
         vp=np.stack([vm.pack(s.plant) for s in specs]),
         vc=np.stack([vm.pack(s.model) for s in specs]),
         act=np.stack([s.actuators.pack(act0) for s, (_, act0) in zip(specs, starts, strict=True)]),
