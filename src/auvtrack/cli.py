@@ -78,18 +78,24 @@ def _check_out(out: Path) -> None:
     """``--out`` is a directory or can be created (nothing in its way, writable); checked before any work."""
     from auvtrack.io import check_output_dir
 
-    if out.exists() and not out.is_dir():
-        _fail(f"--out: not a directory (got '{out}')")
     check_output_dir(out, "--out")
 
 
-def _check_reproduce_outputs(out: Path, json_file: Path | None) -> None:
-    """Validate every output location of ``reproduce`` before anything is simulated or written."""
+def _check_outputs(out: Path, json_file: Path | None) -> None:
+    """Validate every output location (``--out`` and ``--json``) before anything is simulated or written."""
     from auvtrack.io import check_output_file
 
     _check_out(out)
     if json_file is not None:
         check_output_file(json_file, "--json")
+
+
+def _check_draw_budget(scenarios, draws: int, controllers=None) -> None:
+    """``--draws`` within :data:`auvtrack.sim.limits.MAX_DRAWS` and the memory limit for every scenario, up front."""
+    from auvtrack.sim.limits import check_draws
+
+    for sc in scenarios if draws else ():
+        check_draws(sc, draws, len(controllers or sc.compare), field="--draws")
 
 
 def _save_figure(fig, path: Path) -> Path:
@@ -196,7 +202,7 @@ def reproduce(
     draws : int
         Seeded draws per experiment for the intervals and verdicts (0: none, else >= 2).
     """
-    _check_reproduce_outputs(out, json_file)
+    _check_outputs(out, json_file)
     if draws == 1 or draws < 0:
         _fail(f"--draws: must be 0 or >= 2 (got {draws})")
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
@@ -207,8 +213,8 @@ def reproduce(
         _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
     if fmt not in ("parquet", "csv"):
         _fail(f"--format: must be parquet or csv (got {fmt!r})")
-    _check_out(out)
     scenarios = [load_scenario(f"paper/{n}") for n in names]  # validate everything before running anything
+    _check_draw_budget(scenarios, draws)
 
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -349,6 +355,7 @@ def run(
     from auvtrack.sim.limits import check_memory
 
     check_memory(sc.simulation, len(controller or sc.compare), what="auvtrack run")  # before sampling anything
+    _check_draw_budget([sc], draws, controller)
     from auvtrack.experiments import experiment_summary, run_experiment
     from auvtrack.io import atomic_write_text, output_path
 
@@ -385,8 +392,12 @@ def certify(
     continuous: Annotated[
         bool, typer.Option("--continuous", help="Also the continuous-time certificates (Routh, vertices, LMI).")
     ] = False,
-    heave: Annotated[bool, typer.Option("--heave/--no-heave", help="--continuous: depth cascade with heave.")] = False,
-    tf: Annotated[float, typer.Option("--tf", help="--continuous: derivative filter of the model [s].")] = 0.0,
+    heave: Annotated[
+        bool | None, typer.Option("--heave/--no-heave", help="--continuous: depth cascade with heave (default off).")
+    ] = None,
+    tf: Annotated[
+        float | None, typer.Option("--tf", help="--continuous: derivative filter of the model [s] (default 0).")
+    ] = None,
 ) -> None:
     """Certify every controller on the simulated plant: discrete-time stability and margins of each loop.
 
@@ -410,11 +421,24 @@ def certify(
         Cruise speed U0 [m/s] (default the largest reference speed of the scenario).
     continuous : bool
         Also the continuous-time certificates (Routh, vertices, LMI).
-    heave : bool
-        With ``continuous``: the depth cascade with heave.
-    tf : float
-        With ``continuous``: derivative filter time constant of the model [s].
+    heave : bool, optional
+        With ``continuous``: the depth cascade with heave (default False).
+    tf : float, optional
+        With ``continuous``: derivative filter time constant of the model [s] (default 0).
     """
+    import math
+
+    # every option must take effect: refuse values that are invalid or would be silently replaced or ignored
+    if speed is not None and not (math.isfinite(speed) and speed > 0):
+        _fail(f"--speed: must be a cruise speed > 0 m/s (got {speed!r})")
+    if not (math.isfinite(ms_max) and ms_max > 1):  # |S| = 1 at high frequency: Ms >= 1 for every loop
+        _fail(f"--ms-max: must be a finite sensitivity peak > 1 (got {ms_max!r})")
+    for name, value in (("--tf", tf), ("--heave/--no-heave", heave)):
+        if value is not None and not continuous:
+            _fail(f"{name}: applies only to the continuous-time certificates; add --continuous (got {value!r})")
+    if tf is not None and not (math.isfinite(tf) and tf >= 0):
+        _fail(f"--tf: must be a time constant >= 0 s (got {tf!r})")
+    heave, tf = bool(heave), tf or 0.0
 
     from auvtrack.control.gate import gate
     from auvtrack.scenarios.loader import load_scenario
@@ -428,7 +452,6 @@ def certify(
         if name not in sc.controllers:
             _fail(f"--controller: unknown controller {name!r}; known: {', '.join(sorted(sc.controllers))}")
     cruise = speed if speed is not None else cruise_speed(sample_references(sc.reference, sc.simulation))
-    cruise = cruise or 1.0
     reports, extra = {}, {}
     for name in names:
         reports[name] = gate(
@@ -599,9 +622,10 @@ def sensitivity(
         _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
     if draws < 2:
         _fail(f"--draws: must be >= 2 (got {draws})")
-    _check_out(out)
-    if json_file is not None and json_file.is_dir():
-        _fail(f"--json: is a directory (got '{json_file}')")
+    _check_outputs(out, json_file)
+    from auvtrack.scenarios.loader import load_scenario
+
+    _check_draw_budget([load_scenario(f"paper/{n}") for n in names], draws)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
@@ -662,10 +686,65 @@ def sensitivity(
     console.print(f"{report.elapsed:.1f} s; results in {out}/ (sensitivity.json, sensitivity.png, report.html)")
 
 
-def main() -> None:
-    """Console-script entry point: run the app, turning a user's mistake into exit code 2."""
+def _click_exceptions():
+    """typer's click exception classes (typer >= 0.2x vendors click as ``typer._click``; older typer uses click)."""
     try:
-        app()
+        from typer._click import exceptions
+    except ImportError:  # pragma: no cover - typer that depends on click
+        from click import exceptions
+    return exceptions
+
+
+def _option_value(opts: list[str], argv: list[str]) -> str | None:
+    """The value typed after one of ``opts`` (``--draws many`` or ``--draws=many``), if any."""
+    for i, token in enumerate(argv):
+        for opt in opts:
+            if token == opt and i + 1 < len(argv):
+                return argv[i + 1]
+            if token.startswith(opt + "="):
+                return token[len(opt) + 1 :]
+    return None
+
+
+def usage_error_line(exc, argv: list[str]) -> str:
+    """One line for a command-line usage error: the option or argument, what is wrong, and the value typed.
+
+    Parameters
+    ----------
+    exc : click.UsageError
+        The parser's error (typer/click would print it as a multi-line panel).
+    argv : list of str
+        The arguments as typed (after the program name).
+    """
+    exceptions = _click_exceptions()
+    param = getattr(exc, "param", None)
+    command = exc.ctx.command_path if exc.ctx is not None else "auvtrack"
+    name = None if param is None else param.opts[0] if param.param_type_name == "option" else param.name.upper()
+    if isinstance(exc, exceptions.MissingParameter) and param is not None:
+        return f"{name}: missing (required; see '{command} --help')"
+    if isinstance(exc, exceptions.BadParameter) and param is not None:
+        reason = " ".join(str(exc.message).split()).rstrip(".")
+        value = _option_value(list(param.opts) + list(param.secondary_opts), argv)
+        return f"{name}: {reason}" + (f" (got {value!r})" if value is not None else "")
+    return " ".join(exc.format_message().split()) + f" (see '{command} --help')"
+
+
+def main() -> None:
+    """Console-script entry point: run the app, turning a user's mistake into one line and exit code 2."""
+    exceptions = _click_exceptions()
+    argv = sys.argv[1:]
+    try:
+        code = typer.main.get_command(app).main(args=argv, prog_name="auvtrack", standalone_mode=False)
+        sys.exit(code if isinstance(code, int) else 0)
+    except exceptions.NoArgsIsHelpError as exc:  # `auvtrack` alone: the help text, as click prints it
+        exc.show()
+        sys.exit(exc.exit_code)
+    except exceptions.UsageError as exc:
+        typer.echo(f"error: {usage_error_line(exc, argv)}", err=True)
+        sys.exit(2)
+    except typer.Abort:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
     except ConfigError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)

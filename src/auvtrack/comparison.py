@@ -37,6 +37,7 @@ import numpy as np
 from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.build import scenario_runs
+from auvtrack.sim.limits import check_draws
 from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import run_batch_specs
 from auvtrack.stats import bootstrap_paired_difference
@@ -294,6 +295,7 @@ def compare_over_draws(
     if n_draws < 2:
         raise ValueError("n_draws must be >= 2 for an interval")
     names = list(controllers) if controllers is not None else list(scenario.compare)
+    check_draws(scenario, n_draws, len(names), field="n_draws")  # bounded before any draw is made
     draws = draw_scenarios(scenario, n_draws, seed, **draw_kwargs)
     specs = [spec for sc in draws for spec in scenario_runs(sc, names, check_stability=False)]
     results = run_batch_specs(specs, scenario.simulation, record=False)

@@ -35,6 +35,24 @@ class ConfigError(ValueError):
         super().__init__(f"{field}: {reason} (got {shown})" if value is not None else f"{field}: {reason}")
 
 
+def join_field(outer: str, inner: str) -> str:
+    """The full dotted path of field ``inner`` of the object at ``outer``.
+
+    A nested object that already names itself (``vehicle.z_g`` raised while validating ``vehicle``) is not
+    prefixed twice.
+
+    Parameters
+    ----------
+    outer : str
+        Path of the enclosing object ("" at the top).
+    inner : str
+        Path the nested error gave.
+    """
+    if not outer or inner == outer or inner.startswith(outer + "."):
+        return inner or outer
+    return f"{outer}.{inner}"
+
+
 def from_pydantic(exc: Exception, prefix: str = "", whole: str = "input") -> ConfigError:
     """Turn a pydantic ``ValidationError`` into a :class:`ConfigError` naming the first bad field.
 
@@ -62,7 +80,7 @@ def from_pydantic(exc: Exception, prefix: str = "", whole: str = "input") -> Con
     if isinstance(inner, ConfigError):  # raised by a nested config or a validator that named its own field
         if inner.whole:
             return ConfigError(outer or inner.field, inner.value, inner.reason, whole=not outer)
-        return ConfigError(f"{outer}.{inner.field}" if outer else inner.field, inner.value, inner.reason)
+        return ConfigError(join_field(outer, inner.field), inner.value, inner.reason)
     msg = first.get("msg", "invalid value").removeprefix("Value error, ")
     if first.get("type") == "extra_forbidden":
         msg = "unknown key"

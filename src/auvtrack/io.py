@@ -7,6 +7,7 @@ user's file says; names that become file names must pass :func:`check_file_name`
 
 from __future__ import annotations
 
+import difflib
 import os
 import re
 import tempfile
@@ -70,6 +71,9 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, lambda p: p.write_text(text))
 
 
+MAX_TOML_BYTES = 16 * 2**20  # a scenario, library or campaign file is a few kB; anything this large is a mistake
+
+
 def read_toml_file(path: str | Path, field: str) -> dict[str, Any]:
     """The data of a TOML file; a missing, non-text or malformed file is a :class:`ConfigError` on ``field``.
 
@@ -87,9 +91,17 @@ def read_toml_file(path: str | Path, field: str) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
+        with path.open("rb") as f:  # bounded: a device or a huge file is refused, not read into memory
+            raw = f.read(MAX_TOML_BYTES + 1)
+        if len(raw) > MAX_TOML_BYTES:
+            raise ConfigError(field, str(path), f"larger than {MAX_TOML_BYTES // 2**20} MiB: not a scenario file")
+        return tomllib.loads(raw.decode("utf-8"))
     except FileNotFoundError:
         raise ConfigError(field, str(path), "file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(field, str(path), "is a directory, not a file") from None
+    except OSError as exc:  # permission denied, an I/O error of the device: name the field and the file
+        raise ConfigError(field, str(path), f"cannot be read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(field, str(path), f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
@@ -124,7 +136,10 @@ def locate_data_file(
         return path
     found = packaged(str(source))
     if found is None:
-        raise ConfigError(field, str(source), f"no such file or shipped {field} (shipped: {', '.join(shipped())})")
+        names = list(shipped())
+        close = difflib.get_close_matches(str(source), names, n=3, cutoff=0.6)
+        hint = f"did you mean {' or '.join(repr(n) for n in close)}?" if close else f"shipped: {', '.join(names)}"
+        raise ConfigError(field, str(source), f"no such file or shipped {field}; {hint}")
     return found
 
 
@@ -202,6 +217,17 @@ def _nearest_existing(path: Path) -> Path:
     return p
 
 
+def _check_name_lengths(path: Path, field: str) -> None:
+    """Every component of ``path`` fits the file system's name limit (checked first: ``Path.exists`` would raise)."""
+    try:
+        limit = os.pathconf(".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    for part in path.parts:
+        if len(os.fsencode(part)) > limit:
+            raise ConfigError(field, str(path), f"a name in the path is longer than the file system's {limit} bytes")
+
+
 def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     """Check, before anything is written, that directory ``path`` exists or can be created.
 
@@ -221,6 +247,7 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
         ``path``.
     """
     path = Path(path)
+    _check_name_lengths(path, field)
     if path.exists() and not path.is_dir():
         raise ConfigError(field, str(path), "not a directory")
     base = _nearest_existing(path)
@@ -254,6 +281,7 @@ def check_output_file(path: str | Path, field: str) -> Path:
         If the file or its nearest existing directory cannot be written.
     """
     path = Path(path)
+    _check_name_lengths(path, field)
     if path.is_dir():
         raise ConfigError(field, str(path), "is a directory, not a file")
     if path.name in ("", ".", ".."):

@@ -28,10 +28,13 @@ from auvtrack.campaign.spec import (
 from auvtrack.disturbance.current import Current
 from auvtrack.disturbance.waves import Waves
 from auvtrack.errors import ConfigError
+from auvtrack.model.registry import vehicle_model
 from auvtrack.model.remus_params import Remus100Params
 from auvtrack.scenarios.schema import Initial, Scenario
 from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import RunSpec
+
+INITIAL_STATES = tuple(f.removesuffix("_deg") for f in Initial.model_fields if f != "start")  # states they set
 
 __all__ = [
     "PRIMARY_METRIC",
@@ -162,6 +165,14 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
                 f"vary.vehicle.{key}", None,
                 f"is not a coefficient of the {scenario.vehicle.preset} vehicle; "
                 f"known: {', '.join((*fields, *groups))}",
+            )  # fmt: skip
+    model = vehicle_model(scenario.vehicle.model)
+    for key in campaign.vary.initial:  # a drawn value for a state the model lacks would make every run invalid
+        state = key.removesuffix("_deg")
+        if state in INITIAL_STATES and state not in model.state_names:
+            raise ConfigError(
+                f"vary.initial.{key}", None,
+                f"the {model.name} model has no {state} state; it has {', '.join(model.state_names)}",
             )  # fmt: skip
     for key, dist in campaign.vary.scenario.items():
         for value in dist.values if isinstance(dist, Choice) else [dist.center]:

@@ -44,6 +44,10 @@ from auvtrack.guidance.row import (  # noqa: F401  (the codes are re-exported: t
 
 GRAPH_KINDS = ("sinusoid", "pulse")
 ROUND_KINDS = ("circle", "helix", "lemniscate", "lawnmower")  # the kinds that use ``radius``
+# No AUV follows a turn or a wave tighter than a metre (the REMUS 100 turns on a ~5 m radius), and the arc-length
+# tables below grow as 1 / scale: a tinier radius or wavelength is a typo, refused when the scenario is read.
+MIN_PATH_SCALE = 1.0  # [m]
+MAX_TABLE_POINTS = 2_000_000  # arc-length table of one path (~50 MB of float64 while it is built)
 
 
 @njit(cache=True)
@@ -92,12 +96,16 @@ class Path(Config):
     z0: float = Field(0.0, description="Depth of the path at its start [m].")
     start: float = Field(0.0, ge=0, description="Time the reference point starts moving [s].")
     amplitude: float = Field(0.0, description="Sinusoid amplitude or pulse height [m].")
-    wavelength: float = Field(100.0, gt=0, description="Period of the graph paths along x [m].")
+    wavelength: float = Field(
+        100.0, ge=MIN_PATH_SCALE, description="Period of the graph paths along x [m] (at least 1 m)."
+    )
     heading_deg: float = Field(
         0.0, ge=-360, le=360, description="Initial direction (lemniscate: axis) clockwise from north [deg]."
     )
     radius: float = Field(
-        50.0, gt=0, description="Circle, helix and lawnmower turn radius; lemniscate half-length [m]."
+        50.0,
+        ge=MIN_PATH_SCALE,
+        description="Circle, helix and lawnmower turn radius; lemniscate half-length [m] (at least 1 m).",
     )
     length: float = Field(200.0, gt=0, description="Lawnmower leg length [m].")
     legs: int = Field(4, ge=1, le=1000, description="Lawnmower number of legs.")
@@ -196,7 +204,15 @@ class Path(Config):
             w0 = self.x0 if self.kind in GRAPH_KINDS else 0.0
             span = max(float(np.max(s, initial=0.0)), 1.0)
             per_w = 1.0 if self.kind in GRAPH_KINDS else 0.5 * self.radius  # at least this many m per unit w
-            wt = w0 + np.linspace(0.0, span / per_w, max(2000, int(50 * span / min(per_w, self.wavelength))))
+            n_table = max(2000, math.ceil(50 * span / min(per_w, self.wavelength)))
+            if n_table > MAX_TABLE_POINTS:  # bounded memory: the span covered is too long for the path's scale
+                field = "radius" if self.kind == "lemniscate" else "wavelength"
+                raise ConfigError(
+                    f"reference.path.{field}", getattr(self, field),
+                    f"{span:g} m of a {self.kind} path of this scale needs an arc-length table of {n_table} points "
+                    f"(at most {MAX_TABLE_POINTS}): shorten the run or enlarge the path",
+                )  # fmt: skip
+            wt = w0 + np.linspace(0.0, span / per_w, n_table)
             dp = path_points(g, wt)
             ds = np.hypot(np.diff(dp[:, 0]), np.diff(dp[:, 1]))
             st = np.concatenate([[0.0], np.cumsum(ds)])

@@ -144,7 +144,8 @@ def _merge_controllers(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[
         for key, value in loops.items():
             under = merged.get(key)
             if key in LOOPS and isinstance(value, Mapping) and isinstance(under, dict):
-                if "type" in value and loop_type_of(value) != loop_type_of(under):
+                # an unknown type is left for validation to name with its full path (controllers.X.loop.type)
+                if "type" in value and loop_type_of(value) in LOOP_SPECS and loop_type_of(value) != loop_type_of(under):
                     under = retype_loop(under, loop_type_of(value))
                 merged[key] = _merge(under, value)
             elif isinstance(value, Mapping) and isinstance(under, dict):
@@ -338,4 +339,46 @@ def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     Scenario
     """
     data, _ = read_anchored(source)
-    return scenario_from_dict(apply_overrides(resolve_extends(data), overrides))
+    scenario = scenario_from_dict(apply_overrides(resolve_extends(data), overrides))
+    check_overrides_take_effect(scenario, overrides)
+    return scenario
+
+
+def _override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[tuple[str, Any]]:
+    if not overrides:
+        return []
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    if isinstance(overrides, Mapping):
+        return [(k, v) for k, v in overrides.items() if isinstance(k, str)]
+    return [(k, plain(v)) for k, v in map(_cli_override, overrides)]
+
+
+def check_overrides_take_effect(scenario: Scenario, overrides: Mapping[str, Any] | Iterable[str] | None) -> None:
+    """Refuse a controller override that the scenario would silently ignore (:class:`ConfigError` on its key).
+
+    A scenario runs only its ``loops``, and a family other than the baseline replaces the PID only in its
+    ``compared_loops`` (:meth:`Scenario.autopilot`): an override of any other loop would change nothing.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario after the overrides.
+    overrides : mapping, iterable of str, or None
+        The overrides as given to :func:`load_scenario`.
+    """
+    for key, value in _override_items(overrides):
+        parts = key.split(".")
+        if len(parts) < 4 or parts[0] != "controllers" or parts[2] not in LOOPS:
+            continue
+        family, loop = parts[1], parts[2]
+        if loop not in scenario.loops:
+            raise ConfigError(key, value, f"cannot take effect: {scenario.name} does not run the {loop} loop "
+                              f"(loops = {scenario.loops})")  # fmt: skip
+        if family != "PID" and loop not in scenario.compared_loops:
+            raise ConfigError(
+                key, value,
+                f"cannot take effect: every family runs the baseline PID in the {loop} loop of {scenario.name} "
+                f"(compared_loops = {scenario.compared_loops}); set controllers.PID.{loop}.* or add {loop!r} to "
+                "compared_loops",
+            )  # fmt: skip

@@ -10,13 +10,14 @@ compared loops differ between the controllers of one experiment.
 
 from __future__ import annotations
 
+import difflib
 import math
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from pydantic import ConfigDict, Field, field_validator, model_validator
 
-from auvtrack.config import Config
+from auvtrack.config import Config, plain
 from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec, OffSpec
 from auvtrack.disturbance.config import Disturbance
 from auvtrack.disturbance.waves import Waves
@@ -240,6 +241,11 @@ class Scenario(Config):
         if isinstance(data, dict):
             vehicle = data.get("vehicle") or {}
             preset = vehicle.get("preset", "paper") if isinstance(vehicle, dict) else getattr(vehicle, "preset", "")
+            presets = get_args(VehicleSpec.model_fields["preset"].annotation)
+            if preset not in presets:  # before the actuators are read as some vehicle's: blame the preset
+                close = difflib.get_close_matches(str(preset).lower(), presets, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ConfigError("vehicle.preset", plain(preset), f"must be one of {', '.join(presets)}{hint}")
             kind = FinActuatorConfig if preset == "remus100" else ActuatorConfig
             raw = data.get("actuators", {})
             if isinstance(raw, dict):

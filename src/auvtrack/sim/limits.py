@@ -100,3 +100,43 @@ def check_memory(sim: Any, n_runs: int, *, record: bool = True, n_references: in
             f"shorten the duration, raise sample_time or record_every, or raise the limit with {ENV_VAR}=<GiB>",
         )  # fmt: skip
     return need
+
+
+MAX_DRAWS = 10_000  # seeded draws of one comparison; a larger Monte Carlo streams to disk: `auvtrack campaign`
+
+
+def check_draws(scenario: Any, n_draws: int, n_controllers: int, *, field: str = "--draws") -> int:
+    """Refuse (:class:`ConfigError` on ``field``) a number of draws above :data:`MAX_DRAWS` or over the memory limit.
+
+    The draws of a comparison run in one batch without recording (one sampled reference and the accumulators per
+    run), so their memory is estimated by :func:`estimate_bytes` before any draw is made.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The nominal scenario (its ``simulation`` settings size the runs).
+    n_draws : int
+        Seeded draws asked for.
+    n_controllers : int
+        Controllers run on every draw.
+    field : str
+        Option or argument named in the error (``--draws``, ``n_draws``).
+
+    Returns
+    -------
+    int
+        The memory estimate [bytes].
+    """
+    if n_draws > MAX_DRAWS:
+        raise ConfigError(field, n_draws, f"at most {MAX_DRAWS} draws per comparison; for a larger Monte Carlo "
+                          "use `auvtrack campaign`, which streams its runs to disk")  # fmt: skip
+    need = estimate_bytes(scenario.simulation, n_draws * n_controllers, record=False, n_references=n_draws)
+    limit = max_memory_gb()
+    if need > limit * GIB:
+        raise ConfigError(
+            field, n_draws,
+            f"{n_draws} draws x {n_controllers} controller(s) of {scenario.name} would need about "
+            f"{need / GIB:.3g} GiB, more than the limit of {limit:g} GiB; use fewer draws or raise the limit "
+            f"with {ENV_VAR}=<GiB>",
+        )  # fmt: skip
+    return need
