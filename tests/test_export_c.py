@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 from auvtrack.control.laws import CP
+from auvtrack.control.spec import LOOPS
 from auvtrack.export import build_export
 from auvtrack.export.closed_loop import closed_loop, compare, kernel_trajectory
 from auvtrack.export.library import ExportLibrary, compile_export, find_compiler
@@ -48,7 +49,11 @@ _BUILD_DIR: list[Path] = []
 
 @cache
 def _compiled(name: str, family: str, table: bool = False, float32: bool = False, loops: tuple | None = None):
-    export = build_export(_scenario(name), family, loops, table=table, float32=float32, check_stability=False)
+    path = "table" if table else "exact"  # every case names its path (the default, the scenario's, is tested in
+    # test_export_defaults.py)
+    fuzzy = any(_scenario(name).autopilot(family).loops()[lp].type in ("FAPID", "FLC") for lp in loops or LOOPS)
+    export = build_export(_scenario(name), family, loops, fuzzy_path=path if fuzzy else "scenario", float32=float32,
+                          check_stability=False)  # fmt: skip
     work = Path(tempfile.mkdtemp(prefix=export.prefix, dir=_BUILD_DIR[0]))
     return export, ExportLibrary(export, compile_export(export, work))
 
@@ -94,7 +99,7 @@ def test_double_export_reproduces_the_kernel_bit_for_bit(name, family, table):
     export, _ours, kernel, diff = _parity(name, family, table=table)
     assert not kernel.diverged and len(kernel.states) == _scenario(name).simulation.n_steps
     assert diff["bit_identical"], diff
-    assert export.fuzzy_path == ("table" if table else "exact")
+    assert export.fuzzy_path == ("none" if family == "PID" else "table" if table else "exact")
     # the run exercises the law: the vehicle moves, and a FAPID loop really schedules its gains
     assert np.ptp(kernel.states[:, 0]) > 50.0
     if family == "FAPID":
@@ -171,10 +176,10 @@ def test_export_c_writes_code_readme_and_footprint(cli, tmp_path):
     assert report["mutable_static_bytes"] == 0  # no global mutable state
     allowed = {"exp", "expf", "ceil", "ceilf", "fabs", "fabsf", "memset", "memcpy", "memmove", "memcmp"}
     assert set(report["external_symbols"]) <= allowed
-    assert report["code_bytes"] > 0 and report["ns_per_step"] > 0 and report["stack"]["step_bytes"] > 0
+    assert report["code_bytes"] > 0 and report["step_cpu_ns"] > 0 and report["stack"]["step_bytes"] > 0
     # the lookup tables of the three Table-1 systems are the constant data: 3 x 121 x 121 doubles
     assert report["table_bytes"]["fuzzy_table"] == 3 * 121 * 121 * 8 <= report["const_bytes"]
-    assert "bit-identical" in stdout and "ns" in stdout
+    assert "bit-identical" in stdout and "ns" in stdout and "CPU time" in stdout
     readme = (out / "README.md").read_text()
     assert "100 Hz" in readme and "speed_fapid_step(&state, &meas, &cmd)" in readme
     source = (out / "speed_fapid.c").read_text()

@@ -38,10 +38,25 @@ from auvtrack.layout import fields
 from auvtrack.model import actuators as act_mod
 from auvtrack.model.actuators import ACT, PLANE_DIRECT
 
-__all__ = ["FAMILIES_EXPORTED", "CExport", "build_export", "c_identifier"]
+__all__ = [
+    "FAMILIES_EXPORTED",
+    "FUZZY_PATHS",
+    "CExport",
+    "build_export",
+    "c_identifier",
+    "check_export_memory",
+    "check_prefix",
+    "default_prefix",
+]
 
 #: Loop types the export writes (DFFL needs the vehicle model and the reference's derivatives: it stays in the kernel).
 FAMILIES_EXPORTED = ("PID", "FAPID", "FLC")
+
+#: Choices of ``fuzzy_path``: each loop's own spec (``"scenario"``, the default), or every exported fuzzy loop on
+#: one path.
+FUZZY_PATHS = ("scenario", "table", "exact")
+
+NAME_MAX_DEFAULT = 255  # bytes of a file name where the file system does not say (POSIX's usual NAME_MAX)
 
 # What each loop reads and writes, in the kernel's terms (auvtrack.sim.kernel): measurement fields (name, unit,
 # description) and command fields.
@@ -88,6 +103,99 @@ def _command_fields(loops: Sequence[str], a: np.ndarray) -> list[tuple[str, str,
     return [f for lp in loops for f in (_FIN_OUT.get(lp) if fins and lp in _FIN_OUT else _LOOP_IO[lp]["out"])]
 
 
+def _name_max(directory: Any) -> int:
+    """The longest file name [bytes] the file system of ``directory`` (or its nearest existing parent) takes."""
+    import os
+    from pathlib import Path
+
+    base = Path(directory)
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    try:
+        return int(os.pathconf(base, "PC_NAME_MAX"))
+    except (OSError, ValueError, AttributeError):  # no pathconf, or the file system does not say
+        return NAME_MAX_DEFAULT
+
+
+def check_prefix(prefix: str, directories: Sequence[Any] = ()) -> str:
+    """Refuse (:class:`~auvtrack.errors.ConfigError` naming ``--prefix``) a prefix that cannot name the export.
+
+    It must be a C identifier in lower case (:func:`c_identifier` leaves it unchanged), and the longest file name
+    an export makes of it, ``lib<prefix>.so`` (the shared library of the self-check; the written files are
+    ``<prefix>.h`` and ``<prefix>.c``), must fit the file-name limit of every directory in ``directories``
+    (``os.pathconf(dir, "PC_NAME_MAX")``, else :data:`NAME_MAX_DEFAULT`) and of the temporary directory the
+    self-check builds in.
+
+    Parameters
+    ----------
+    prefix : str
+        The prefix.
+    directories : sequence of path-like
+        Directories the files will be written to (need not exist yet: their nearest existing parent is asked).
+
+    Returns
+    -------
+    str
+        ``prefix``.
+    """
+    import tempfile
+
+    if not isinstance(prefix, str) or c_identifier(prefix) != prefix:
+        hint = f" (e.g. {c_identifier(prefix)!r})" if isinstance(prefix, str) else ""
+        raise ConfigError("--prefix", prefix, f"must be a C identifier in lower case{hint}")
+    longest = len(f"lib{prefix}.so".encode())
+    for d in (*directories, tempfile.gettempdir()):
+        limit = _name_max(d)
+        if longest > limit:
+            raise ConfigError(
+                "--prefix", prefix,
+                f"is too long: the file name lib<prefix>.so it makes would have {longest} characters, more than the "
+                f"{limit} the file system of {str(d)!r} allows (use at most {limit - len('lib.so')} characters)",
+            )  # fmt: skip
+    return prefix
+
+
+def default_prefix(scenario_name: str, family: str) -> str:
+    """The default C prefix, ``<scenario>_<family>`` made an identifier (``"comprehensive_fapid"``).
+
+    Parameters
+    ----------
+    scenario_name : str
+        Name of the scenario.
+    family : str
+        Controller family.
+
+    Returns
+    -------
+    str
+    """
+    return c_identifier(f"{scenario_name}_{family}")
+
+
+def check_export_memory(sim: Any) -> int:
+    """Refuse (:class:`~auvtrack.errors.ConfigError`) an export whose self-check would not fit in memory.
+
+    The self-check holds two runs of every sample at once (the kernel's, recorded with ``record_every = 1``, and
+    the export's closed loop, which records less per sample) and up to two sampled references, so the estimate is
+    :func:`auvtrack.sim.limits.check_memory` of two recorded runs: the same estimate and limit as ``auvtrack run``.
+    Called before anything of the size of the simulation is allocated.
+
+    Parameters
+    ----------
+    sim : Simulation
+        The scenario's time settings.
+
+    Returns
+    -------
+    int
+        The estimate [bytes].
+    """
+    from auvtrack.sim.limits import check_memory
+
+    every = sim.model_copy(update={"record_every": 1})
+    return check_memory(every, 2, record=True, n_references=2, what="auvtrack export-c (the self-check's two runs)")
+
+
 def c_identifier(text: str) -> str:
     """A C identifier made of ``text``: lower case, non-alphanumerics as ``_``, never starting with a digit.
 
@@ -122,11 +230,13 @@ class CExport:
     float32 : bool
         Arithmetic in ``float`` instead of ``double``.
     fuzzy_path : str
-        ``"exact"`` (centroid inference) or ``"table"`` (bilinear lookup table) for every fuzzy loop.
+        ``"exact"`` (centroid inference) or ``"table"`` (bilinear lookup table) when every exported fuzzy loop
+        uses that path, ``"mixed"`` when they differ, ``"none"`` without a fuzzy loop.
     loops : tuple of str
         Exported loops, in kernel order.
     autopilot : Autopilot
-        The autopilot the kernel runs to reproduce the export (the scenario's, with ``fuzzy_path`` set).
+        The autopilot the kernel runs to reproduce the export: the scenario's (``fuzzy_source == "scenario"``), or
+        the scenario's with the exported fuzzy loops on the path asked for.
     block : ndarray, shape (4, N_CP)
         The kernel's packing of ``autopilot`` (trim included), rows in kernel loop order.
     actuators : ndarray, shape (N_ACT,)
@@ -140,6 +250,13 @@ class CExport:
     table_bytes : dict
         Bytes of constant data by kind: ``params`` (the loop rows), ``fuzzy_exact`` (membership functions, rules,
         output grid), ``fuzzy_table`` (lookup tables).
+    fuzzy_paths : dict
+        Inference path of each exported fuzzy loop (``{"depth": "table", ...}``; PID loops are absent).
+    fuzzy_source : str
+        ``"scenario"``: the paths are those the scenario's specs evaluate (what ``auvtrack run`` simulates);
+        ``"override"``: a path was asked for that differs from a loop's spec.
+    system_paths : tuple of str
+        Inference path of each exported fuzzy system (export system k runs ``system_paths[k]``).
     """
 
     scenario: str
@@ -156,6 +273,9 @@ class CExport:
     header: str
     source: str
     table_bytes: dict[str, int] = field(default_factory=dict)
+    fuzzy_paths: dict[str, str] = field(default_factory=dict)
+    fuzzy_source: str = "scenario"
+    system_paths: tuple[str, ...] = ()
 
     @property
     def header_name(self) -> str:
@@ -225,14 +345,35 @@ def _select_loops(autopilot: Autopilot, family: str, loops: Sequence[str] | None
     return tuple(lp for lp in LOOPS if lp in chosen)
 
 
-def _with_fuzzy_path(autopilot: Autopilot, path: str) -> Autopilot:
-    """The autopilot with every fuzzy loop on inference path ``path`` (``"exact"`` or ``"table"``)."""
-    update = {
-        lp: spec.model_copy(update={"fuzzy_path": path})
-        for lp, spec in autopilot.loops().items()
-        if isinstance(spec, FAPIDSpec | FLCSpec)
-    }
-    return autopilot.model_copy(update=update)
+def _check_fuzzy_path(fuzzy_path: Any, option: str) -> str:
+    if not isinstance(fuzzy_path, str) or fuzzy_path not in FUZZY_PATHS:
+        raise ConfigError(option, fuzzy_path, f"unknown fuzzy inference path; choose {', '.join(FUZZY_PATHS)}")
+    return fuzzy_path
+
+
+def _fuzzy_paths(
+    autopilot: Autopilot, family: str, chosen: Sequence[str], fuzzy_path: str, option: str
+) -> tuple[Autopilot, dict[str, str], str]:
+    """The autopilot the export reproduces, the path of each exported fuzzy loop, and where the paths came from.
+
+    ``"scenario"`` keeps every loop's spec (the run ``auvtrack run`` makes). ``"table"`` / ``"exact"`` puts the
+    exported fuzzy loops on that path (the loops that are not exported keep theirs: they are the scenario's in the
+    self-check); asking for a path where no exported loop is fuzzy is an error, not silently ignored.
+    """
+    specs = autopilot.loops()
+    fuzzy = [lp for lp in chosen if isinstance(specs[lp], FAPIDSpec | FLCSpec)]
+    if fuzzy_path == "scenario":
+        return autopilot, {lp: specs[lp].fuzzy_path for lp in fuzzy}, "scenario"
+    if not fuzzy:
+        raise ConfigError(
+            option, fuzzy_path,
+            f"cannot take effect: no fuzzy loop (FAPID, FLC) among the exported loops ({', '.join(chosen)}) of "
+            f"controller {family!r}",
+        )  # fmt: skip
+    changed = [lp for lp in fuzzy if specs[lp].fuzzy_path != fuzzy_path]
+    update = {lp: specs[lp].model_copy(update={"fuzzy_path": fuzzy_path}) for lp in changed}
+    source = "override" if changed else "scenario"
+    return autopilot.model_copy(update=update), dict.fromkeys(fuzzy, fuzzy_path), source
 
 
 def build_export(
@@ -241,9 +382,10 @@ def build_export(
     loops: Sequence[str] | None = None,
     *,
     float32: bool = False,
-    table: bool = False,
+    fuzzy_path: str = "scenario",
     prefix: str | None = None,
     check_stability: bool = True,
+    fuzzy_option: str = "--fuzzy-path",
 ) -> CExport:
     """The C99 export of controller ``family`` of ``scenario``.
 
@@ -257,16 +399,27 @@ def build_export(
         Loops to export (default: every active loop), any of ``speed``, ``depth``, ``pitch``, ``heading``.
     float32 : bool
         Generate ``float`` arithmetic instead of ``double``.
-    table : bool
-        Fuzzy loops use the lookup table (bilinear interpolation) instead of the exact centroid inference.
+    fuzzy_path : {"scenario", "table", "exact"}
+        ``"scenario"`` (default): each fuzzy loop on the inference path its spec evaluates (``fuzzy_path`` of its
+        FAPID or FLC spec, per loop), so the export is the controller the scenario's runs simulate; ``"table"``
+        (bilinear lookup table) or ``"exact"`` (centroid inference): every exported fuzzy loop on that path (an
+        override, recorded in :attr:`CExport.fuzzy_source`; an error if no exported loop is fuzzy).
     prefix : str, optional
         C prefix of the public names and file names (default ``<scenario>_<family>``, made an identifier).
     check_stability : bool
         Run the scenario's stability gate on the controller first (as ``auvtrack run`` does).
+    fuzzy_option : str
+        Name of the option ``fuzzy_path`` came from, for the error messages.
 
     Returns
     -------
     CExport
+
+    Raises
+    ------
+    ConfigError
+        Unknown controller or loop, a bad prefix (:func:`check_prefix`) or path, or a simulation whose self-check
+        would not fit in memory (:func:`check_export_memory`), all before anything is packed.
     """
     from auvtrack.scenarios import load_scenario
     from auvtrack.sim.build import scenario_runs
@@ -275,31 +428,41 @@ def build_export(
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     if family not in sc.controllers:
         raise ConfigError("--controller", family, f"unknown controller; known: {', '.join(sorted(sc.controllers))}")
-    if prefix is not None and c_identifier(prefix) != prefix:
-        raise ConfigError("--prefix", prefix, f"must be a C identifier in lower case (e.g. {c_identifier(prefix)!r})")
-    path = "table" if table else "exact"
-    autopilot = _with_fuzzy_path(sc.autopilot(family), path)
-    chosen = _select_loops(autopilot, family, loops)
+    fuzzy_path = _check_fuzzy_path(fuzzy_path, fuzzy_option)
+    prefix = check_prefix(prefix if prefix is not None else default_prefix(sc.name, family))
+    check_export_memory(sc.simulation)  # before the references (n_steps rows) are sampled
+    chosen = _select_loops(sc.autopilot(family), family, loops)
+    autopilot, paths, source = _fuzzy_paths(sc.autopilot(family), family, chosen, fuzzy_path, fuzzy_option)
     spec = replace(scenario_runs(sc, [family], check_stability=check_stability)[0], autopilot=autopilot)
     arrays = pack_runs([spec])  # exactly what the kernel is given: rows with the trim, actuators, fuzzy bank
     block, a, bank = arrays["ctl"][0], arrays["act"][0], arrays["bank"]
-    prefix = prefix or c_identifier(f"{sc.name}_{family}")
     rows = {lp: block[LOOPS.index(lp)].copy() for lp in chosen}
-    systems: list[int] = []
+    # one export system per (bank system, path) a loop uses, the exact ones first; a single path keeps the order
+    # in which the loops use them
+    used_pairs: list[tuple[int, str]] = []
     for row in rows.values():
         typ = row[CP.type]
-        used = [CP.fz0] if typ == CT_FLC else ([CP.fz0, CP.fz1, CP.fz2] if typ == CT_FAPID else [])
-        for slot in used:
-            s = int(row[slot])
-            if s not in systems:
-                systems.append(s)
-            row[slot] = systems.index(s)  # the export's own numbering
-    gen = _Generator(prefix, float32, chosen, rows, a, bank, systems, sc.simulation.sample_time, path)
-    header, source = gen.header(sc.name, family), gen.source(sc.name, family)
+        path = "table" if row[CP.table] != 0.0 else "exact"  # the packed row's path is the one the kernel runs
+        for slot in [CP.fz0] if typ == CT_FLC else ([CP.fz0, CP.fz1, CP.fz2] if typ == CT_FAPID else []):
+            if (int(row[slot]), path) not in used_pairs:
+                used_pairs.append((int(row[slot]), path))
+    order = [q for q in used_pairs if q[1] == "exact"] + [q for q in used_pairs if q[1] == "table"]
+    for row in rows.values():
+        typ = row[CP.type]
+        path = "table" if row[CP.table] != 0.0 else "exact"
+        for slot in [CP.fz0] if typ == CT_FLC else ([CP.fz0, CP.fz1, CP.fz2] if typ == CT_FAPID else []):
+            row[slot] = order.index((int(row[slot]), path))  # the export's own numbering
+    systems = [s for s, _ in order]
+    system_paths = [q for _, q in order]
+    gen = _Generator(prefix, float32, chosen, rows, a, bank, systems, sc.simulation.sample_time, system_paths)
+    header, source_text = gen.header(sc.name, family), gen.source(sc.name, family)
+    kinds = set(paths.values())
+    summary = "none" if not kinds else (kinds.pop() if len(kinds) == 1 else "mixed")
     return CExport(
-        scenario=sc.name, family=family, prefix=prefix, float32=float32, fuzzy_path=path, loops=chosen,
+        scenario=sc.name, family=family, prefix=prefix, float32=float32, fuzzy_path=summary, loops=chosen,
         autopilot=autopilot, block=block, actuators=a, sample_time=sc.simulation.sample_time,
-        systems=tuple(systems), header=header, source=source, table_bytes=gen.table_bytes,
+        systems=tuple(systems), header=header, source=source_text, table_bytes=gen.table_bytes, fuzzy_paths=paths,
+        fuzzy_source=source, system_paths=tuple(system_paths),
     )  # fmt: skip
 
 
@@ -319,7 +482,7 @@ def _codes() -> dict[str, int]:
 class _Generator:
     """Writes the header and source of one export (see :func:`build_export`)."""
 
-    def __init__(self, prefix, float32, loops, rows, a, bank, systems, ts, path):
+    def __init__(self, prefix, float32, loops, rows, a, bank, systems, ts, paths):
         self.p = prefix
         self.P = prefix.upper()
         self.f32 = float32
@@ -330,7 +493,7 @@ class _Generator:
         self.bank = bank
         self.systems = systems
         self.ts = ts
-        self.path = path
+        self.paths = paths  # inference path of each export system
         self.table_bytes: dict[str, int] = {}
         self.size = 4 if float32 else 8
 
@@ -467,9 +630,13 @@ class _Generator:
         nto = int(max(rules[i][rules[i] >= 0].max() for i in range(len(sel)))) + 1
         g = b.out_grid.shape[1]
         gt = b.tables.shape[1]
-        exact, table = self.path == "exact", self.path == "table"
+        groups = [(q, [s for s, r in zip(sel, self.paths, strict=True) if r == q]) for q in ("exact", "table")]
+        groups = [(q, members) for q, members in groups if members]
+        mixed = len(groups) > 1
+        described = ", ".join(f"{s} ({q})" for s, q in zip(sel, self.paths, strict=True))
         lines = [
-            f"/* fuzzy systems: export system k is bank system {list(sel)} of auvtrack.control.bank.default_bank() */",
+            f"/* fuzzy systems: export system k is bank system [{described}] of auvtrack.control.bank.default_bank()",
+            " * (in parentheses: its inference path, the one the kernel runs for the loop that uses it) */",
             f"#define N_SYS {len(sel)}",
             f"#define NTI {nti} /* most terms of an input */",
             f"#define NTO {nto} /* most terms of an output */",
@@ -477,6 +644,23 @@ class _Generator:
             f"#define NG {g} /* output grid points (centroid) */",
             f"#define NGT {gt} /* lookup-table nodes per input */",
             f"#define FIRING_EPS K({fz.FIRING_EPS!r})",
+        ]
+        for path, members in groups:
+            lines += self._fuzzy_group(path, members, f"_{path}" if mixed else "", nti, nto, g, gt)
+        if mixed:  # exact systems are numbered first (see build_export)
+            lines.append(_C_FUZZY_DISPATCH.replace("N_EXACT", str(len(groups[0][1]))))
+        return "\n".join(lines) + "\n"
+
+    def _fuzzy_group(self, path: str, sel: list[int], suffix: str, nti: int, nto: int, g: int, gt: int) -> list[str]:
+        """Struct, data and evaluation of the export systems ``sel`` on inference path ``path``.
+
+        With one path in the export the names are ``fuzzy_system``, ``SYSTEMS`` and ``fuzzy_eval``; with both,
+        each group's names carry ``suffix`` (``_exact``, ``_table``) and :data:`_C_FUZZY_DISPATCH` is ``fuzzy_eval``.
+        """
+        b = self.bank
+        exact, table = path == "exact", path == "table"
+        struct, array, count = f"fuzzy_system{suffix}", f"SYSTEMS{suffix.upper()}", "N_SYS" if not suffix else len(sel)
+        lines = [
             "typedef struct {",
             "    real in_range[2][2];    /* input universes [[e_lo, e_hi], [ec_lo, ec_hi]]: inputs are clamped */",
         ]
@@ -495,9 +679,10 @@ class _Generator:
             nbytes += len(sel) * ((2 * nti * 5 + g + nto * g + nto) * self.size + 8 + nti * nti + nto * 4 + 4)
         if table:
             lines.append("    real table[NGT][NGT];  /* exact output on the uniform grid over the input universes */")
-            self.table_bytes["fuzzy_table"] = len(sel) * gt * gt * self.size
-        lines.append("} fuzzy_system;")
-        self.table_bytes["fuzzy_exact" if exact else "fuzzy_ranges"] = nbytes
+            self.table_bytes["fuzzy_table"] = self.table_bytes.get("fuzzy_table", 0) + len(sel) * gt * gt * self.size
+        lines.append(f"}} {struct};")
+        kind = "fuzzy_exact" if exact else "fuzzy_ranges"
+        self.table_bytes[kind] = self.table_bytes.get(kind, 0) + nbytes
         body = []
         for s in sel:
             ent = [f"{{{{{self.lits(b.in_range[s, 0])}}}, {{{self.lits(b.in_range[s, 1])}}}}}"]
@@ -522,9 +707,13 @@ class _Generator:
                 ent.append("{" + ",\n     ".join("{" + self.lits(b.tables[s, i], indent="      ") + "}"
                                                  for i in range(gt)) + "}")  # fmt: skip
             body.append("  {" + ",\n   ".join(ent) + "}")
-        lines.append("static const fuzzy_system SYSTEMS[N_SYS] = {\n" + ",\n".join(body) + "\n};")
-        lines.append(_C_FUZZY_EXACT if exact else _C_FUZZY_TABLE)
-        return "\n".join(lines) + "\n"
+        lines.append(f"static const {struct} {array}[{count}] = {{\n" + ",\n".join(body) + "\n};")
+        code = _C_FUZZY_EXACT if exact else _C_FUZZY_TABLE
+        if suffix:
+            code = (code.replace("const fuzzy_system *sy = &SYSTEMS[s];", f"const {struct} *sy = &{array}[s];")
+                    .replace("static real fuzzy_eval(", f"static real fuzzy_eval{suffix}("))  # fmt: skip
+        lines.append(code)
+        return lines
 
     def _init(self) -> str:
         p = self.p
@@ -604,6 +793,13 @@ static real fuzzy_eval(int s, real e, real ec) {
     (void)e;
     (void)ec;
     return K(0.0);
+}
+"""
+
+_C_FUZZY_DISPATCH = r"""
+/* both inference paths in this export: systems 0 .. N_EXACT - 1 are exact, the others lookup tables */
+static real fuzzy_eval(int s, real e, real ec) {
+    return s < N_EXACT ? fuzzy_eval_exact(s, e, ec) : fuzzy_eval_table(s - N_EXACT, e, ec);
 }
 """
 

@@ -78,6 +78,9 @@ def export_run(export: CExport, scenario: Any):
 def kernel_trajectory(export: CExport, scenario: Any) -> LoopTrajectory:
     """The kernel's run (:func:`auvtrack.sim.runner.run_packed`) of the controller ``export`` was made from.
 
+    By default (``export.fuzzy_source == "scenario"``) that is the run the scenario makes of it (each loop on its
+    spec's fuzzy path), on the true state: the self-check's reference is the controller the user simulates.
+
     Parameters
     ----------
     export : CExport
@@ -89,11 +92,13 @@ def kernel_trajectory(export: CExport, scenario: Any) -> LoopTrajectory:
     -------
     LoopTrajectory
     """
+    from auvtrack.export.c99 import check_export_memory
     from auvtrack.scenarios import load_scenario
     from auvtrack.sim.kernel import ACC, SIG
     from auvtrack.sim.runner import pack_runs, run_packed
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    check_export_memory(sc.simulation)  # before the references and the recorded run are allocated
     sim = sc.simulation.model_copy(update={"record_every": 1})
     _, rec_s, rec_g, acc, _ = run_packed(pack_runs([export_run(export, sc)]), sim, record=True)
     n = int(acc[0, ACC.steps])
@@ -122,6 +127,7 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
     from auvtrack.control.spec import LOOPS
     from auvtrack.disturbance.current import current_start
     from auvtrack.disturbance.waves import WAVE
+    from auvtrack.export.c99 import check_export_memory
     from auvtrack.fuzzy.compiled import exact_work_size
     from auvtrack.guidance.laws import N_GSTATE, guidance_init
     from auvtrack.model.actuators import ACT
@@ -140,6 +146,7 @@ def closed_loop(export: CExport, lib: ExportLibrary, scenario: Any) -> LoopTraje
     from auvtrack.sim.runner import pack_runs
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    check_export_memory(sc.simulation)  # before the references and the logs (n_steps rows each) are allocated
     arrays = pack_runs([export_run(export, sc)])
     sim = sc.simulation
     model = int(arrays["model"].code)

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from auvtrack.errors import ConfigError
-from auvtrack.export.c99 import CExport, build_export
+from auvtrack.export.c99 import CExport, build_export, check_export_memory, check_prefix, default_prefix
 from auvtrack.export.library import CFLAGS, write_sources
 
 __all__ = ["MARKER", "export_to_dir", "format_footprint", "readme_text", "write_export"]
@@ -71,6 +71,8 @@ def write_export(export: CExport, scenario: Any, out: str | Path) -> dict[str, A
         "loops": list(export.loops),
         "precision": "float32" if export.float32 else "float64",
         "fuzzy_path": export.fuzzy_path,
+        "fuzzy_paths": dict(export.fuzzy_paths),
+        "fuzzy_source": export.fuzzy_source,
         "prefix": export.prefix,
         "sample_time_s": export.sample_time,
         "files": [export.header_name, export.source_name, "README.md", "footprint.json"],
@@ -105,10 +107,15 @@ def export_to_dir(
     loops: Sequence[str] | None = None,
     *,
     float32: bool = False,
+    fuzzy_path: str | None = None,
     table: bool = False,
     prefix: str | None = None,
 ) -> dict[str, Any]:
-    """What ``auvtrack export-c`` does: check ``out``, build the export, measure it and write it.
+    """What ``auvtrack export-c`` does: check the input, build the export, measure it and write it.
+
+    Everything a user gives is checked before any work: ``out``, the prefix (a C identifier whose file names fit
+    the file system, :func:`~auvtrack.export.c99.check_prefix`), the fuzzy path, and the memory the self-check
+    needs (:func:`~auvtrack.export.c99.check_export_memory`, the estimate and limit of ``auvtrack run``).
 
     Parameters
     ----------
@@ -122,8 +129,12 @@ def export_to_dir(
         Loops to export (default every active loop).
     float32 : bool
         ``float`` arithmetic.
+    fuzzy_path : {"scenario", "table", "exact"}, optional
+        Inference path of the fuzzy loops (``--fuzzy-path``): ``"scenario"`` (default) each loop's own
+        (:func:`~auvtrack.export.c99.build_export`), or every exported fuzzy loop on one path.
     table : bool
-        Lookup-table fuzzy inference instead of the exact centroid.
+        The command's ``--table`` flag: the same as ``fuzzy_path="table"`` (and the same error where no exported
+        loop is fuzzy); giving it with another ``fuzzy_path`` is an error.
     prefix : str, optional
         C prefix (default ``<scenario>_<family>``).
 
@@ -135,8 +146,18 @@ def export_to_dir(
     from auvtrack.scenarios import load_scenario
 
     _check_out(Path(out))  # before any work
+    option = "--fuzzy-path"
+    if table:
+        if fuzzy_path not in (None, "table"):
+            raise ConfigError("--table", True, f"contradicts --fuzzy-path {fuzzy_path}: give one of them")
+        fuzzy_path, option = "table", "--table"
+    if prefix is not None:
+        check_prefix(prefix, (out,))  # a given prefix: before the scenario is even read
     sc = load_scenario(scenario)
-    export = build_export(sc, family, loops, float32=float32, table=table, prefix=prefix)
+    check_prefix(prefix if prefix is not None else default_prefix(sc.name, family), (out,))
+    check_export_memory(sc.simulation)  # before anything of the simulation's size is allocated
+    export = build_export(sc, family, loops, float32=float32, fuzzy_path=fuzzy_path or "scenario", prefix=prefix,
+                          fuzzy_option=option)  # fmt: skip
     return write_export(export, sc, out)
 
 
@@ -154,7 +175,7 @@ def format_footprint(report: dict[str, Any]) -> list[str]:
     """
     lines = [
         f"export of {report['controller']} in {report['scenario']}: loops {', '.join(report['loops'])}; "
-        f"{report['precision']}, fuzzy path {report['fuzzy_path']}",
+        f"{report['precision']}, fuzzy path {_paths_text(report)}",
     ]
     if report.get("compiler") is None:
         return [*lines, f"footprint: not measured ({report.get('reason')})"]
@@ -167,17 +188,40 @@ def format_footprint(report: dict[str, Any]) -> list[str]:
         f"  mutable static data     {report.get('mutable_static_bytes', 'n/a')} bytes",
         f"  stack of step()         {report['stack']['step_bytes']} bytes ({report['stack']['method']})",
         f"  external symbols        {', '.join(report.get('external_symbols') or [])}",
-        f"  step()                  {report['ns_per_step']:.0f} ns (best pass over {report['steps_timed']} steps)",
+        _step_line(report),
     ]
     par = report["parity"]
+    against = "the scenario's run" if report.get("fuzzy_source", "scenario") == "scenario" else "its own kernel run"
     if par["bit_identical"]:
-        lines.append(f"  closed loop vs kernel   bit-identical over {par['samples']} samples")
+        lines.append(f"  closed loop vs kernel   bit-identical over {par['samples']} samples ({against})")
     else:
         worst = max(par["max_abs_state"].items(), key=lambda kv: kv[1])
         lines.append(
             f"  closed loop vs kernel   max |difference| {worst[1]:.3g} ({worst[0]}) over {par['samples']} samples"
         )
     return lines
+
+
+def _paths_text(report: dict[str, Any]) -> str:
+    """The fuzzy path(s) and where they came from, e.g. ``table (the scenario's)``."""
+    path, paths = report["fuzzy_path"], report.get("fuzzy_paths") or {}
+    if path == "none":
+        return "none (no fuzzy loop)"
+    text = path if path != "mixed" else ", ".join(f"{lp} {q}" for lp, q in paths.items())
+    if report.get("fuzzy_source", "scenario") == "scenario":
+        return f"{text} (the scenario's)"
+    return f"{text} (asked for: the scenario's loops run another path, so this is not the controller it evaluates)"
+
+
+def _step_line(report: dict[str, Any]) -> str:
+    """The CPU time of ``step()`` as one terminal line."""
+    if report.get("step_cpu_ns") is None:
+        return f"  step() CPU time         not measured ({report.get('step_clock')})"
+    lo, hi = report["step_cpu_ns_range"]
+    return (
+        f"  step() CPU time         {report['step_cpu_ns']:.0f} ns (median of {report['timing_repeats']} passes over "
+        f"{report['steps_timed']} steps, {lo:.0f}-{hi:.0f} ns; thread CPU time, not wall-clock)"
+    )
 
 
 def readme_text(export: CExport, report: dict[str, Any]) -> str:
@@ -202,10 +246,17 @@ def readme_text(export: CExport, report: dict[str, Any]) -> str:
     assign = "\n".join(f"        meas.{n} = read_{n}();  /* [{u}] */" for n, u, _ in export.measurement_fields())
     apply = "\n".join(f"        apply_{n}(cmd.{n});  /* [{u}] */" for n, u, _ in export.command_fields())
     foot = "\n".join(f"    {line}" for line in format_footprint(report))
+    against = (
+        "the run `auvtrack run` makes of the scenario"
+        if export.fuzzy_source == "scenario"
+        else "the kernel's run of this controller (the fuzzy path asked for, not the scenario's)"
+    )
+    clock = report.get("step_clock", "CLOCK_THREAD_CPUTIME_ID")
+    repeats = report.get("timing_repeats", "several")
     return f"""# {p}: {export.family} controllers of scenario `{export.scenario}`, in C99
 
 Generated by `auvtrack export-c` (do not edit: re-export). Loops: {", ".join(export.loops)};
-arithmetic in `{real}`; fuzzy inference: {export.fuzzy_path}. Files: `{export.header_name}`, `{export.source_name}`
+arithmetic in `{real}`; fuzzy inference: {_paths_text(report)}. Files: `{export.header_name}`, `{export.source_name}`
 (self-contained: no `malloc`, no global or static mutable data, only `math.h`), this README and `footprint.json`.
 
 ## Call it at {hz:g} Hz
@@ -264,6 +315,9 @@ your guidance law (the scenario's guidance is not part of the export).
 
 The closed-loop check ran this code, compiled with the flags above, against the vehicle model of the scenario
 (auvtrack's kernel functions: actuators, RK4 of the model, guidance) and compared the trajectory with the
-kernel's own run of the same controller. Stack use is gcc's `-fstack-usage` along the deepest call chain of
-`{p}_step()`.
+kernel's own run of the same controller: {against}, with the same fuzzy inference path in every loop, on the true
+state (sensor models off in both). Stack use is gcc's `-fstack-usage` along the deepest call chain of
+`{p}_step()`. The `step()` time is CPU time of the timing thread (`{clock}`), not wall-clock
+time, so time the thread spent descheduled on a loaded machine is not counted: the median per-step time of
+{repeats} passes through the measurements of the closed-loop run, on the exporting machine.
 """
