@@ -2,10 +2,12 @@
 
 :class:`Sensors` (``[sensors]`` of a scenario) is packed into a row ``NAV``; the compiled
 :func:`navigation_sample` turns the vehicle's true autopilot view (``VIEW``) into the view the controllers see,
-carrying a row ``NAVSTATE`` from sample to sample.
+carrying a row ``NAVSTATE`` from sample to sample. :mod:`auvtrack.navigation.consistency` replays the filter on a
+recorded run for its innovations and the normalised innovation statistic.
 """
 
 from auvtrack.navigation.config import EkfSettings, PositionChannel, SensorChannel, Sensors
+from auvtrack.navigation.consistency import innovations, mean_nis, model_error_psd, true_views
 from auvtrack.navigation.ekf import R_FLOOR, ekf_predict, ekf_update
 from auvtrack.navigation.layouts import (
     ESTIMATOR_EKF,
@@ -36,10 +38,14 @@ __all__ = [
     "Sensors",
     "ekf_predict",
     "ekf_update",
+    "innovations",
     "is_measured",
+    "mean_nis",
     "measurement",
+    "model_error_psd",
     "navigation_init",
     "navigation_sample",
     "noise_base",
     "sensor_noise",
+    "true_views",
 ]

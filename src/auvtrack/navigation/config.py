@@ -101,22 +101,38 @@ class EkfSettings(Config):
     each of its components' variance per sample (``sqrt(q)`` is the standard deviation accumulated over one
     second). Angles are in degrees here, radians in the packed row.
 
-    The defaults are starting points for a torpedo-shaped AUV at 1-2 m/s, not tuned to any vehicle:
+    The process-noise defaults are set by one rule on the shipped noisy scenarios (``remus100/*_noisy``: a REMUS
+    100 at 1.5 m/s with their sensor suite, every compared controller): a group's density is the largest, over
+    its components and those runs, of what the model does not predict per second between two measurements of a
+    component, :func:`~auvtrack.navigation.consistency.model_error_psd` (the random walk's variance over a
+    measurement interval equals the truth's mean square model error over it), rounded up to one significant
+    figure; the rule is applied again on the closed loop with the new densities until the rounded values stop
+    changing (the controllers' motion depends on what the filter shows them). The measurement noise ``R`` is not a
+    setting: it is each channel's configured noise variance (the filter knows its sensors). With these defaults
+    the normalised innovation squared of every channel lies between 0.53 and 1.47 on every shipped noisy run
+    (``tests/test_ekf_consistency.py``); with the former ones (1e-4, 0.01, 0.01, 25) it was 0.25-0.36 for the DVL
+    and 0.04 for the gyros, whose readings the filter then passed on almost unfiltered. Every group's largest
+    model error is DFFL's (its inverse dynamics answer the noise most); the defaults cover the rule's values:
 
-    * ``velocity_psd = 0.01`` m^2/s^3: 0.1 m/s per sqrt(s), a surge change of 0.2 m/s within a few seconds;
-    * ``rate_psd = 25`` deg^2/s^3: 5 deg/s per sqrt(s), a turn rate of 10 deg/s reached within about 2 s after a
-      rudder step, so a filter with gyros does not lag a manoeuvre;
-    * ``position_psd = 1e-4`` m^2/s and ``attitude_psd = 0.01`` deg^2/s: the kinematics are exact but for roll
-      and the Euler step, so a little (0.01 m and 0.1 deg per sqrt(s));
-    * initial standard deviations 1 m, 1 deg, 0.1 m/s, 1 deg/s: the filter starts at the true initial view, so
-      these only set how much its first measurements move it (a launch from a surveyed point with a settled
-      compass).
+    * ``velocity_psd = 2e-3`` m^2/s^3 (rule: 1.2e-3, the surge u; 0.9e-3 under the other controllers): about
+      0.045 m/s per sqrt(s). Sway and heave change 100 times less but share the group, so their statistic is the
+      lowest, about 0.55;
+    * ``rate_psd = 0.2`` deg^2/s^3 (rule: 0.16, the yaw rate; 0.05 under the other controllers): 0.45 deg/s per
+      sqrt(s);
+    * ``position_psd = 6e-6`` m^2/s (rule: 5.9e-6, the depth; 8e-7 otherwise) and ``attitude_psd = 9e-5`` deg^2/s
+      (rule: 8.8e-5, the pitch; 7e-6 otherwise): the kinematics are exact but for roll and the Euler step;
+    * initial standard deviations 1 m, 1 deg, 0.1 m/s, 1 deg/s (not part of the rule): the filter starts at the
+      true initial view, so these only set how much its first measurements move it (a launch from a surveyed
+      point with a settled compass).
+
+    For another vehicle, speed or sensor suite, apply the same rule to its runs
+    (:mod:`auvtrack.navigation.consistency` computes the rule and the statistic).
     """
 
-    position_psd: float = Field(1e-4, ge=0, description="Process-noise spectral density of x, y, z [m^2/s].")
-    attitude_psd: float = Field(1e-2, ge=0, description="Process-noise spectral density of theta, psi [deg^2/s].")
-    velocity_psd: float = Field(1e-2, ge=0, description="Process-noise spectral density of u, v, w [m^2/s^3].")
-    rate_psd: float = Field(25.0, ge=0, description="Process-noise spectral density of q, r [deg^2/s^3].")
+    position_psd: float = Field(6e-6, ge=0, description="Process-noise spectral density of x, y, z [m^2/s].")
+    attitude_psd: float = Field(9e-5, ge=0, description="Process-noise spectral density of theta, psi [deg^2/s].")
+    velocity_psd: float = Field(2e-3, ge=0, description="Process-noise spectral density of u, v, w [m^2/s^3].")
+    rate_psd: float = Field(0.2, ge=0, description="Process-noise spectral density of q, r [deg^2/s^3].")
     position_sigma: float = Field(1.0, ge=0, description="Initial standard deviation of x, y, z [m].")
     attitude_sigma: float = Field(1.0, ge=0, description="Initial standard deviation of theta, psi [deg].")
     velocity_sigma: float = Field(0.1, ge=0, description="Initial standard deviation of u, v, w [m/s].")
