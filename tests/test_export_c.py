@@ -167,7 +167,7 @@ def test_the_depth_loop_of_a_dffl_autopilot_can_be_exported():
 
 def test_export_c_writes_code_readme_and_footprint(cli, tmp_path):
     out = tmp_path / "ctl"
-    code, stdout, err = cli("export-c", "paper/speed", "-c", "FAPID", "--out", out, "--table")
+    code, stdout, err = cli("export-c", "paper/speed", "-c", "FAPID", "--out", out, "--fuzzy-path", "table")
     assert code == 0, err
     assert sorted(p.name for p in out.iterdir()) == ["README.md", "footprint.json", "speed_fapid.c", "speed_fapid.h"]
     report = json.loads((out / "footprint.json").read_text())

@@ -100,8 +100,8 @@ def test_a_path_that_cannot_take_effect_is_refused(tmp_path):
     with pytest.raises(ConfigError, match=r"--fuzzy-path.*no fuzzy loop") as info:
         build_export(_sc(), "PID", fuzzy_path="table", check_stability=False)
     assert "'table'" in str(info.value)
-    with pytest.raises(ConfigError, match=r"--table"):  # today's flag of the command, the same rule
-        export_to_dir("paper/speed", "PID", tmp_path / "ctl", table=True)
+    with pytest.raises(ConfigError, match=r"--fuzzy-path.*no fuzzy loop"):  # the command's option, the same rule
+        export_to_dir("paper/speed", "PID", tmp_path / "ctl", fuzzy_path="table")
     assert not (tmp_path / "ctl").exists()
 
 

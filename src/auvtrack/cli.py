@@ -542,7 +542,14 @@ def export_c(
     out: Annotated[Path, typer.Option("--out", help="Output directory (written atomically).")],
     loops: Annotated[str | None, typer.Option("--loops", help="Comma-separated loops (default: all active).")] = None,
     float32: Annotated[bool, typer.Option("--float32", help="float arithmetic instead of double.")] = False,
-    table: Annotated[bool, typer.Option("--table", help="Fuzzy lookup table instead of exact inference.")] = False,
+    fuzzy_path: Annotated[
+        str,
+        typer.Option(
+            "--fuzzy-path",
+            help="Fuzzy inference path: scenario (each loop's spec, as `auvtrack run` evaluates it; default), "
+            "table or exact (every exported fuzzy loop).",
+        ),
+    ] = "scenario",
     prefix: Annotated[str | None, typer.Option("--prefix", help="C prefix (default <scenario>_<controller>).")] = None,
 ) -> None:
     """Write a scenario's controllers as self-contained C99, with a README and a measured footprint.
@@ -559,15 +566,15 @@ def export_c(
         Comma-separated loops to export (speed, depth, pitch, heading).
     float32 : bool
         Generate float arithmetic.
-    table : bool
-        Fuzzy loops use the lookup table instead of the exact centroid inference.
+    fuzzy_path : {"scenario", "table", "exact"}
+        Inference path of the exported fuzzy loops: each loop's spec (``scenario``), or one for all of them.
     prefix : str, optional
         C prefix of the public names and files.
     """
     from auvtrack.export.writer import export_to_dir, format_footprint
 
     names = [n.strip() for n in loops.split(",")] if loops is not None else None
-    report = export_to_dir(scenario, controller, out, names, float32=float32, table=table, prefix=prefix)
+    report = export_to_dir(scenario, controller, out, names, float32=float32, fuzzy_path=fuzzy_path, prefix=prefix)
     for line in format_footprint(report):
         typer.echo(line)
     typer.echo(f"wrote {out}/ ({', '.join(report['files'])})")

@@ -107,8 +107,7 @@ def export_to_dir(
     loops: Sequence[str] | None = None,
     *,
     float32: bool = False,
-    fuzzy_path: str | None = None,
-    table: bool = False,
+    fuzzy_path: str = "scenario",
     prefix: str | None = None,
 ) -> dict[str, Any]:
     """What ``auvtrack export-c`` does: check the input, build the export, measure it and write it.
@@ -132,9 +131,6 @@ def export_to_dir(
     fuzzy_path : {"scenario", "table", "exact"}, optional
         Inference path of the fuzzy loops (``--fuzzy-path``): ``"scenario"`` (default) each loop's own
         (:func:`~auvtrack.export.c99.build_export`), or every exported fuzzy loop on one path.
-    table : bool
-        The command's ``--table`` flag: the same as ``fuzzy_path="table"`` (and the same error where no exported
-        loop is fuzzy); giving it with another ``fuzzy_path`` is an error.
     prefix : str, optional
         C prefix (default ``<scenario>_<family>``).
 
@@ -146,18 +142,13 @@ def export_to_dir(
     from auvtrack.scenarios import load_scenario
 
     _check_out(Path(out))  # before any work
-    option = "--fuzzy-path"
-    if table:
-        if fuzzy_path not in (None, "table"):
-            raise ConfigError("--table", True, f"contradicts --fuzzy-path {fuzzy_path}: give one of them")
-        fuzzy_path, option = "table", "--table"
     if prefix is not None:
         check_prefix(prefix, (out,))  # a given prefix: before the scenario is even read
     sc = load_scenario(scenario)
     check_prefix(prefix if prefix is not None else default_prefix(sc.name, family), (out,))
     check_export_memory(sc.simulation)  # before anything of the simulation's size is allocated
-    export = build_export(sc, family, loops, float32=float32, fuzzy_path=fuzzy_path or "scenario", prefix=prefix,
-                          fuzzy_option=option)  # fmt: skip
+    export = build_export(sc, family, loops, float32=float32, fuzzy_path=fuzzy_path, prefix=prefix,
+                          fuzzy_option="--fuzzy-path")  # fmt: skip
     return write_export(export, sc, out)
 
 

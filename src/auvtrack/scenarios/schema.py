@@ -32,6 +32,10 @@ from auvtrack.model.registry import PAPER_5DOF, vehicle_model
 from auvtrack.model.remus_params import Remus100Params, make_remus100, remus100
 from auvtrack.navigation.config import CHANNELS, Sensors
 from auvtrack.sim.config import Simulation
+from auvtrack.sim.kernel import MAX_PITCH, MAX_RATE, MAX_SPEED
+
+MAX_POSITION = 1e7  # [m]
+MAX_PITCH_DEG = math.degrees(MAX_PITCH)
 
 # composed here, declared beside their code; importable from this module as before
 __all__ = [
@@ -125,18 +129,23 @@ class Initial(Config):
     """
 
     start: Literal["trim", "cold"] = Field("trim", description="Trimmed (bumpless) or cold start.")
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    phi_deg: float = 0.0
-    theta_deg: float = 0.0
-    psi_deg: float = 0.0
-    u: float = Field(0.0, description="Surge speed through the water [m/s] (over ground: plus the current's).")
-    v: float = Field(0.0, description="Sway speed through the water [m/s].")
-    w: float = Field(0.0, description="Heave speed through the water [m/s].")
-    p: float = 0.0
-    q: float = 0.0
-    r: float = 0.0
+    # bounds: inside the kernel's divergence limits (a run starting beyond them would be "diverged" at t = 0, and
+    # the trim of a 1e308 m/s vehicle fails inside numpy), positions within 10,000 km
+    x: float = Field(0.0, ge=-MAX_POSITION, le=MAX_POSITION, description="North [m].")
+    y: float = Field(0.0, ge=-MAX_POSITION, le=MAX_POSITION, description="East [m].")
+    z: float = Field(0.0, ge=-MAX_POSITION, le=MAX_POSITION, description="Depth, positive down [m].")
+    phi_deg: float = Field(0.0, ge=-180, le=180, description="Roll [deg].")
+    theta_deg: float = Field(0.0, gt=-MAX_PITCH_DEG, lt=MAX_PITCH_DEG, description="Pitch [deg].")
+    psi_deg: float = Field(0.0, ge=-360, le=360, description="Heading [deg].")
+    u: float = Field(
+        0.0, gt=-MAX_SPEED, lt=MAX_SPEED, description="Surge speed through the water [m/s] (over ground: plus the "
+        "current's).",
+    )  # fmt: skip
+    v: float = Field(0.0, gt=-MAX_SPEED, lt=MAX_SPEED, description="Sway speed through the water [m/s].")
+    w: float = Field(0.0, gt=-MAX_SPEED, lt=MAX_SPEED, description="Heave speed through the water [m/s].")
+    p: float = Field(0.0, gt=-MAX_RATE, lt=MAX_RATE, description="Roll rate [rad/s].")
+    q: float = Field(0.0, gt=-MAX_RATE, lt=MAX_RATE, description="Pitch rate [rad/s].")
+    r: float = Field(0.0, gt=-MAX_RATE, lt=MAX_RATE, description="Yaw rate [rad/s].")
 
     def vector(self, model: str | VehicleModel = PAPER_5DOF) -> np.ndarray:
         """The state vector of a vehicle model in kernel order and SI units.
