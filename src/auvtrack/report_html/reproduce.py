@@ -1,0 +1,208 @@
+"""The report of ``auvtrack reproduce``: our numbers beside the paper's, intervals, verdicts, figures, choices."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from markupsafe import Markup
+
+from auvtrack.report_html.cells import command_row, hash_span, json_text, number, text
+from auvtrack.report_html.render import figures_section, page, render, table
+
+__all__ = ["FIGURE_CAPTIONS", "reproduce_report"]
+
+_UNITS = {"speed": "m/s", "heading": "rad"}
+
+# captions of the reproduce figures that belong to no single experiment (file stem -> caption)
+FIGURE_CAPTIONS = {
+    "pareto": "Tracking error against actuator use, one panel per experiment with draws: each controller's mean RMSE "
+    "over the seeded draws with its 95 % interval (vertical bar) against its mean actuator activity (full-scale "
+    "swings per second). Lower left is better on both counts.",
+    "membership_functions": "Membership functions of the fuzzy gain scheduler (the paper's Fig. 3): the terms of "
+    "the error e, its rate ec and the gain correction, membership degree against each variable's universe.",
+    "control_surfaces": "Control surfaces of the three Table 1 rule bases: the gain corrections dKp, dKi and dKd "
+    "as functions of the error e and its rate ec (filled contours, exact inference).",
+    "surge_time_constant": "Surge time constant tau_d = (m11 + Kd) / (d11 + Kp) of the paper's vehicle over the "
+    "speed-loop gains Kp and Kd (the paper's Fig. 9), with labelled contours in seconds.",
+}
+
+
+def reproduce_report(
+    summary: Mapping[str, Any],
+    *,
+    figures: Sequence[str | Path] = (),
+    scenarios: Mapping[str, Any] | None = None,
+    command: str | None = None,
+    captions: Mapping[str, str] | None = None,
+) -> str:
+    """The report of ``auvtrack reproduce``: results beside the paper, intervals, verdicts, figures, choices.
+
+    Parameters
+    ----------
+    summary : mapping
+        The JSON summary as written to ``summary.json`` (:func:`auvtrack.experiments.summary_json`).
+    figures : sequence of path
+        Figure files to embed, in order.
+    scenarios : mapping, optional
+        Experiment name -> resolved scenario (JSON-ready dict) that made its runs.
+    command : str, optional
+        The command line that made the runs.
+    captions : mapping, optional
+        Figure file stem -> caption.
+
+    Returns
+    -------
+    str
+        The HTML document.
+    """
+    s = summary
+    exps = s["experiments"]
+    config = s.get("config") or {}
+    prov = [("auvtrack version", number(s, "version", fmt=""))]
+    if config:
+        prov.append(("configuration hash (SHA-256)", hash_span(number(s, "config", "hash", fmt=""))))
+    prov += command_row(command)
+    drawn = [e for e in exps if e.get("draws")]
+    if drawn:
+        d0 = drawn[0]["draws"]
+        prov.append(
+            (
+                "seeded draws",
+                Markup(
+                    f"{number(s, 'experiments', exps.index(drawn[0]), 'draws', 'n_draws', fmt='d')}"
+                    f" per experiment, seed {number(s, 'experiments', exps.index(drawn[0]), 'draws', 'seed', fmt='d')}"
+                    + ("" if all(e["draws"]["n_draws"] == d0["n_draws"] for e in drawn) else " (first experiment)")
+                ),
+            )
+        )
+
+    head = [
+        "experiment",
+        "controller",
+        "RMSE (nominal run)",
+        "mean [95 % CI] over the draws",
+        "nRMSE (ours)",
+        "nRMSE (paper)",
+        "tau (ours) [s]",
+        "tau (paper) [s]",
+    ]
+    rows, classes = [], []
+    for i, e in enumerate(exps):
+        unit = _UNITS.get(e["metric"], "m")
+        tau_key = "tau_effective" if e.get("paper_tau_kind") == "effective" else "tau63"
+        for j, (name, row) in enumerate(e["controllers"].items()):
+            dr = (e.get("draws") or {}).get("controllers", {})
+            interval = "-"
+            if name in dr:
+                interval = Markup(
+                    f"{number(s, 'experiments', i, 'draws', 'controllers', name, 'mean')} "
+                    f"[{number(s, 'experiments', i, 'draws', 'controllers', name, 'ci95', 0)}, "
+                    f"{number(s, 'experiments', i, 'draws', 'controllers', name, 'ci95', 1)}]"
+                )
+            tau = "-"
+            if row.get(tau_key) is not None:
+                kind = "eff" if tau_key == "tau_effective" else "tau63"
+                tau = number(s, "experiments", i, "controllers", name, tau_key, fmt=".2f")
+                tau += Markup(f' <span class="muted">({kind})</span>')
+            diverged = Markup(' <span class="bad">(diverged)</span>') if row.get("diverged") else ""
+            rows.append(
+                [
+                    text(f"{e['name']} ({e['section']}), {unit}") if j == 0 else "",
+                    text(name) + diverged,
+                    number(s, "experiments", i, "controllers", name, "rmse"),
+                    interval,
+                    number(s, "experiments", i, "controllers", name, "nrmse", fmt=".3f"),
+                    number(s, "experiments", i, "paper", name, fmt=".3f") if name in e.get("paper", {}) else "-",
+                    tau,
+                    number(s, "experiments", i, "paper_tau", name, fmt=".2f")
+                    if name in e.get("paper_tau", {})
+                    else "-",
+                ]
+            )
+            classes.append("group" if j == 0 and i > 0 else "")
+    results = table(
+        head,
+        rows,
+        numeric={2, 3, 4, 5, 6, 7},
+        row_classes=classes,
+        table_id="results",
+        caption="RMSE of the tracked error of the nominal run (the scenario as written) and its mean with "
+        "a 95 % bootstrap interval over the seeded draws; nRMSE is the paper's sum-to-one normalisation "
+        "over its three controllers (PIDpaper has none).",
+    )
+
+    vrows, vclasses = [], []
+    for i, e in enumerate(exps):
+        if not e.get("draws"):
+            continue
+        for k, p in enumerate(e["draws"]["pairs"]):
+            base = ("experiments", i, "draws", "pairs", k)
+            better = p["verdict"].endswith("better")
+            vrows.append(
+                [
+                    text(f"{e['name']} (n={e['draws']['n_draws']})") if k == 0 else "",
+                    text(p["a"]),
+                    text(p["b"]),
+                    number(s, *base, "mean_difference", fmt="+.4g"),
+                    Markup(f"[{number(s, *base, 'ci95', 0, fmt='+.3g')}, {number(s, *base, 'ci95', 1, fmt='+.3g')}]"),
+                    Markup(
+                        f'<span class="{"verdict-better" if better else "verdict"}">'
+                        f"{number(s, *base, 'verdict', fmt='')}</span>"
+                    ),
+                ]
+            )
+            vclasses.append("group" if k == 0 and vrows[:-1] else "")
+    verdicts = (
+        table(
+            ["experiment", "A", "B", "mean A - B", "95 % CI", "verdict"],
+            vrows,
+            numeric={3, 4},
+            row_classes=vclasses,
+            table_id="verdicts",
+            caption="Paired verdicts over the same draws: 95 % paired-bootstrap interval of the mean RMSE "
+            "difference A - B, with a 1 % practical margin (a resolved difference below 1 % of the pair's "
+            "mean RMSE is 'equivalent').",
+        )
+        if vrows
+        else Markup('<p class="muted">No draws (--draws 0): no intervals and no verdicts.</p>')
+    )
+
+    choices = [
+        Markup(
+            "<p>Each experiment ran the shipped scenario below, unchanged; the draws vary only what the paper "
+            "leaves to chance (wave phase, step times within +-2.5 s, initial offsets; "
+            "<code>auvtrack.comparison</code>). The hash of each scenario is that of its resolved configuration "
+            "(SHA-256 of its canonical JSON).</p>"
+        )
+    ]
+    hashes = config.get("scenarios", {})
+    for e in exps:
+        label = f"paper/{e['name']}"
+        h = ""
+        if e["name"] in hashes:
+            h = Markup(" — hash ") + hash_span(number(s, "config", "scenarios", e["name"], "hash", fmt=""))
+        body = ""
+        if scenarios and e["name"] in scenarios:
+            body = render("details.html.j2", label="resolved scenario", body=json_text(scenarios[e["name"]]))
+        choices.append(Markup(f"<h3>{text(label)}{h}</h3>{body}"))
+    sections = [
+        ("results", "Results beside the paper", results),
+        ("verdicts", "Pairwise verdicts", verdicts),
+        (
+            "figures-section",
+            "Figures",
+            figures_section(
+                [Path(p) for p in figures],
+                {**FIGURE_CAPTIONS, **(captions or {})},
+                "Figures were not drawn (--no-figures).",
+            ),
+        ),
+        ("choices", "Choices that made the runs", Markup("").join(choices)),
+    ]
+    intro = Markup(
+        "<p>The paper's six experiments (Fan et al., Actuators 2025, 14, 470) reproduced by "
+        "<code>auvtrack reproduce</code>: our numbers beside the paper's, with intervals and verdicts.</p>"
+    )
+    return page("auvtrack reproduce", prov, sections, intro)
