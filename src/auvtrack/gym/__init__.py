@@ -1,6 +1,6 @@
 """Gymnasium environments of any scenario, with the policy in the loops it owns (extra ``[rl]``).
 
-``make(scenario, controlled=("heading", "depth"), controller="PID", num_envs=None)`` gives a
+``make(scenario, controlled=None, controller="PID", num_envs=None)`` gives a
 :class:`gymnasium.Env` (``num_envs=None``) or a native :class:`gymnasium.vector.VectorEnv` of ``num_envs``
 vehicles that one compiled, parallel function steps per call (:mod:`auvtrack.gym.compiled`: the kernel's building
 blocks in the kernel's order, not N Python envs). The task is the scenario: its vehicle (any registered model),
@@ -102,11 +102,13 @@ from auvtrack.gym.env import (
     AuvTrackEnv,
     AuvTrackVectorEnv,
     EnvSetup,
+    autoreset_mode_of,
     build_setup,
 )
 
 __all__ = [
     "DEFAULT_ERROR_SCALE",
+    "ENV_IDS",
     "OBS",
     "RESET_SIGMA",
     "TASK",
@@ -120,11 +122,13 @@ __all__ = [
 
 def make(
     scenario: Any,
-    controlled: str | Iterable[str] = ("heading", "depth"),
+    controlled: str | Iterable[str] | None = None,
     controller: str = "PID",
     num_envs: int | None = None,
     seed: int | None = None,
     *,
+    autoreset_mode: Any = None,
+    render_mode: str | None = None,
     max_steps: int | None = None,
     reset_noise: float = 1.0,
     actions: str = "normalized",
@@ -143,15 +147,21 @@ def make(
     scenario : str, Path or Scenario
         Shipped name (``"paper/comprehensive"``, ``"remus100/depth_heading"``, ...), a scenario file, or a
         validated :class:`auvtrack.scenarios.Scenario`.
-    controlled : str or iterable of str
+    controlled : str or iterable of str, optional
         Loops the policy owns, in action order: ``speed``, ``depth`` (gives the pitch reference), ``pitch``,
-        ``heading``.
+        ``heading``. None: ``("heading", "depth")`` restricted to the loops the scenario runs, or its speed loop
+        if it runs neither (:func:`auvtrack.gym.env.default_controlled`; ``paper/horizontal``: ``("heading",)``).
     controller : str
         The scenario's controller family for the other loops (``PID``, ``FAPID``, ``FLC``, ...).
     num_envs : int, optional
         None: a single :class:`AuvTrackEnv`; N >= 1: an :class:`AuvTrackVectorEnv` of N vehicles.
     seed : int, optional
         Seed of the first ``reset()`` when it is called without one (and of the action space).
+    autoreset_mode : gymnasium.vector.AutoresetMode or str, optional
+        Vector env only: ``NEXT_STEP`` (default) or ``SAME_STEP``; ``DISABLED`` is refused.
+    render_mode : {None, "rgb_array"}
+        Single env only: ``"rgb_array"`` makes ``render()`` return a frame of the track
+        (:func:`auvtrack.gym.render.track_frame`).
     max_steps : int, optional
         Episode length [samples] (default and upper bound: the scenario's duration / sample time).
     reset_noise : float
@@ -181,11 +191,23 @@ def make(
     ------
     ConfigError
         Unknown scenario, controller or loop, ``num_envs < 1``, or a bad option (the error names the field).
+
+    Notes
+    -----
+    The shipped scenarios are also registered with Gymnasium when this module is imported (:data:`ENV_IDS`):
+    ``gymnasium.make("auvtrack/PaperComprehensive-v0", ...)`` and ``gymnasium.make_vec(..., num_envs=N)`` take
+    the keyword arguments of this function (``make_vec`` builds the native vector env).
     """
     if num_envs is not None and (
         isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1
     ):
         raise ConfigError("num_envs", num_envs, "must be an integer >= 1 (or None for a single env)")
+    if num_envs is None and autoreset_mode is not None:
+        raise ConfigError("autoreset_mode", autoreset_mode, "a single env has no autoreset mode: give num_envs")
+    if num_envs is not None:
+        autoreset_mode_of(autoreset_mode)  # refused before the scenario is packed
+        if render_mode is not None:
+            raise ConfigError("render_mode", render_mode, "the vector env does not render: use a single env")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise ConfigError("seed", seed, "must be an integer >= 0")
     setup = build_setup(
@@ -194,5 +216,10 @@ def make(
         depth_bound=depth_bound, position_bound=position_bound, overrides=overrides,
     )  # fmt: skip
     if num_envs is None:
-        return AuvTrackEnv(setup, seed=seed)
-    return AuvTrackVectorEnv(setup, int(num_envs), seed=seed)
+        return AuvTrackEnv(setup, seed=seed, render_mode=render_mode)
+    return AuvTrackVectorEnv(setup, int(num_envs), seed=seed, autoreset_mode=autoreset_mode)
+
+
+from auvtrack.gym.registration import ENV_IDS, register_envs  # noqa: E402 (needs make, above)
+
+register_envs()

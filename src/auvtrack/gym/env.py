@@ -29,7 +29,16 @@ from auvtrack.gym.compiled import ES, N_ES, N_OBS_BASE, N_TASK, OBS, TASK, _step
 from auvtrack.layout import fields
 from auvtrack.sim.kernel import LOOP, LOOP_NAMES, N_LOOPS
 
-__all__ = ["DEFAULT_ERROR_SCALE", "RESET_SIGMA", "AuvTrackEnv", "AuvTrackVectorEnv", "EnvSetup", "build_setup"]
+__all__ = [
+    "DEFAULT_ERROR_SCALE",
+    "RESET_SIGMA",
+    "AuvTrackEnv",
+    "AuvTrackVectorEnv",
+    "EnvSetup",
+    "autoreset_mode_of",
+    "build_setup",
+    "default_controlled",
+]
 
 DEFAULT_ERROR_SCALE = {"speed": 0.5, "depth": 2.0, "pitch": 0.2, "heading": 0.5}  # m/s, m, rad, rad
 RESET_SIGMA = {"x": 1.0, "y": 1.0, "z": 0.5, "psi": 0.05, "u": 0.05}  # m, m, m, rad, m/s; drawn in this order
@@ -105,6 +114,32 @@ def _controlled(controlled: str | Iterable[str]) -> tuple[str, ...]:
     return names
 
 
+def default_controlled(ctl: np.ndarray) -> tuple[str, ...]:
+    """The loops a policy owns by default: heading and depth where the scenario runs them, else its speed loop.
+
+    Parameters
+    ----------
+    ctl : ndarray, shape (N_LOOPS, N_CP)
+        Packed loop parameters of the scenario (``arrays["ctl"][0]``).
+
+    Returns
+    -------
+    tuple of str
+        ``("heading", "depth")`` restricted to the loops that are on (``paper/horizontal``: ``("heading",)``);
+        ``("speed",)`` when neither is on (``paper/speed``).
+
+    Raises
+    ------
+    ConfigError
+        No loop of the scenario is on.
+    """
+    on = [n for n in LOOP_NAMES if ctl[LOOP_NAMES.index(n), CP.type] != CT_OFF]
+    names = tuple(n for n in ("heading", "depth") if n in on) or tuple(on[:1])
+    if not names:
+        raise ConfigError("controlled", None, "the scenario runs no loop a policy could own: name them")
+    return names
+
+
 def _positive(field: str, value: Any) -> float:
     try:
         v = float(value)
@@ -117,7 +152,7 @@ def _positive(field: str, value: Any) -> float:
 
 def build_setup(
     scenario: Any,
-    controlled: str | Iterable[str] = ("heading", "depth"),
+    controlled: str | Iterable[str] | None = None,
     controller: str = "PID",
     *,
     max_steps: int | None = None,
@@ -137,8 +172,8 @@ def build_setup(
     ----------
     scenario : str, Path or Scenario
         Shipped name (``"paper/comprehensive"``), scenario file, or a validated scenario.
-    controlled : str or iterable of str
-        Loops the policy owns (``speed``, ``depth``, ``pitch``, ``heading``).
+    controlled : str or iterable of str, optional
+        Loops the policy owns (``speed``, ``depth``, ``pitch``, ``heading``; None: :func:`default_controlled`).
     controller : str
         Controller family of the scenario for the other loops.
     max_steps : int, optional
@@ -171,7 +206,6 @@ def build_setup(
     from auvtrack.sim.build import scenario_runs
     from auvtrack.sim.runner import pack_runs
 
-    names = _controlled(controlled)
     if isinstance(scenario, Scenario):
         sc = scenario if overrides is None else load_scenario_from(scenario, overrides)
     elif isinstance(scenario, str) or hasattr(scenario, "__fspath__"):
@@ -201,15 +235,16 @@ def build_setup(
         raise ConfigError("terminal_penalty", terminal_penalty, "must be >= 0")
     depth_b = _positive("depth_bound", depth_bound)
     pos_b = _positive("position_bound", position_bound)
-    vm = vehicle_model(sc.vehicle.model)
-    if "z" not in vm.state_names and ({"depth", "pitch"} & set(names)):
-        raise ConfigError("controlled", list(names), f"the vehicle model {vm.name} has no depth or pitch")
     if sc.sensors.enabled:  # the observation is built from the true state (see the observation table)
         raise ConfigError("sensors.enabled", True, "the Gymnasium environment observes the true state: switch "
                           "[sensors] off (sensor noise in the observation is not implemented)")  # fmt: skip
     spec = scenario_runs(sc, [controller], check_stability=False)[0]
     arrays = pack_runs([spec])
     ctl = arrays["ctl"][0]
+    names = default_controlled(ctl) if controlled is None else _controlled(controlled)
+    vm = vehicle_model(sc.vehicle.model)
+    if "z" not in vm.state_names and ({"depth", "pitch"} & set(names)):
+        raise ConfigError("controlled", list(names), f"the vehicle model {vm.name} has no depth or pitch")
     if "depth" in names and "pitch" not in names and ctl[LOOP.pitch, CP.type] == CT_OFF:
         raise ConfigError("controlled", list(names), "the depth loop commands the pitch loop, which is off here")
     n_steps = sc.simulation.n_steps
@@ -264,6 +299,33 @@ def load_scenario_from(scenario: Any, overrides: Mapping[str, Any] | Iterable[st
     from auvtrack.scenarios import apply_overrides, scenario_from_dict
 
     return scenario_from_dict(apply_overrides(scenario.model_dump(), overrides))
+
+
+def autoreset_mode_of(value: Any) -> AutoresetMode:
+    """The vector env's autoreset mode from an :class:`~gymnasium.vector.AutoresetMode` or its value.
+
+    Parameters
+    ----------
+    value : AutoresetMode, str or None
+        ``AutoresetMode.NEXT_STEP`` / ``"NextStep"`` (None: this), or ``AutoresetMode.SAME_STEP`` / ``"SameStep"``.
+
+    Raises
+    ------
+    ConfigError
+        Not a mode, or ``DISABLED``: the compiled step restarts an ended episode itself, so it cannot leave one
+        ended until the caller resets it.
+    """
+    if value is None:
+        return AutoresetMode.NEXT_STEP
+    try:
+        mode = AutoresetMode(value)
+    except ValueError:
+        known = ", ".join(m.value for m in AutoresetMode)
+        raise ConfigError("autoreset_mode", value, f"unknown; Gymnasium's modes are {known}") from None
+    if mode == AutoresetMode.DISABLED:
+        raise ConfigError("autoreset_mode", value, "not supported: use NextStep or SameStep (the compiled step "
+                          "restarts an ended episode itself)")  # fmt: skip
+    return mode
 
 
 class _Batch:
@@ -355,9 +417,14 @@ class AuvTrackEnv(gymnasium.Env):
         Seed of the first :meth:`reset` when it is called without one.
     """
 
-    metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium's class attribute)
+    metadata = {"render_modes": ["rgb_array"]}  # noqa: RUF012 (Gymnasium's class attribute)
 
-    def __init__(self, setup: EnvSetup, seed: int | None = None):
+    def __init__(self, setup: EnvSetup, seed: int | None = None, render_mode: str | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError("render_mode", render_mode, "must be 'rgb_array' or None")
+        self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / setup.sample_time)}  # one frame a step
+        self._track: list[tuple[float, float]] = []  # (x, y) of each sample of the episode [m], when rendering
         self.setup = setup
         self.observation_space = setup.single_observation_space
         self.action_space = setup.single_action_space
@@ -388,6 +455,7 @@ class AuvTrackEnv(gymnasium.Env):
         self._first_seed = None
         self._batch.draw_start(0, self.np_random)
         self._batch.reset(self._mask)
+        self._record(restart=True)
         return self._batch.observations()[0], {}
 
     def step(self, action: Any):
@@ -410,11 +478,39 @@ class AuvTrackEnv(gymnasium.Env):
             ``{"time": t}``, the time of the observation [s].
         """
         b = self._batch
-        if b.ES[0, ES.done] != 0.0:  # stepping past the end restarts, as the vector env's next-step autoreset
+        restart = b.ES[0, ES.done] != 0.0
+        if restart:  # stepping past the end restarts, as the vector env's next-step autoreset
             b.draw_start(0, self.np_random)
         b.step(action)
+        self._record(restart)
         info = {"time": b.ES[0, ES.k] * self.setup.sample_time}
         return b.observations()[0], float(b.REW[0]), bool(b.TERM[0]), bool(b.TRUNC[0]), info
+
+    def _record(self, restart: bool) -> None:
+        if self.render_mode is None:
+            return
+        if restart:
+            self._track.clear()
+        rows = self._batch.rows
+        s = self._batch.S[0]
+        self._track.append((s[rows["x"]], s[rows["y"]]))
+
+    def render(self) -> np.ndarray | None:
+        """A frame of the episode (``render_mode="rgb_array"``; None otherwise).
+
+        Returns
+        -------
+        ndarray, shape (400, 400, 3), uint8, or None
+            North-east plane (east to the right, north up, metres): the reference point's track over the
+            episode's samples (dashed), the vehicle's track so far, its position and its heading (arrow).
+        """
+        if self.render_mode is None:
+            return None
+        from auvtrack.gym.render import track_frame
+
+        s = self._batch.S[0]
+        ref = self._batch.ref[: self.setup.max_steps + 1]
+        return track_frame(ref, np.array(self._track), float(s[self._batch.rows["psi"]]))
 
     @property
     def action_scale(self) -> np.ndarray:
@@ -437,8 +533,11 @@ class AuvTrackVectorEnv(VectorEnv):
 
     Build it with :func:`auvtrack.gym.make` (``num_envs=N``). Environment ``i`` of ``reset(seed=s)`` is the single
     env's ``reset(seed=s + i)``, bit for bit, and so are its later episodes (each environment has its own generator).
-    Autoreset is Gymnasium's next-step mode: the step after an episode ended returns the new episode's first
-    observation with reward 0, ``terminated = truncated = False``, and ignores that environment's action.
+    Autoreset (``autoreset_mode``) is Gymnasium's next-step mode by default: the step after an episode ended
+    returns the new episode's first observation with reward 0, ``terminated = truncated = False``, and ignores that
+    environment's action. In same-step mode the step that ends an episode returns the new episode's first
+    observation, with the last one in ``infos["final_obs"]`` (mask ``infos["_final_obs"]``); the episodes (and
+    their seeded starts) are the same in both modes.
 
     Parameters
     ----------
@@ -448,11 +547,15 @@ class AuvTrackVectorEnv(VectorEnv):
         Number of environments.
     seed : int, optional
         Seed of the first :meth:`reset` when it is called without one.
+    autoreset_mode : AutoresetMode or str, optional
+        ``NEXT_STEP`` (default) or ``SAME_STEP`` (:func:`autoreset_mode_of`).
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}  # noqa: RUF012
 
-    def __init__(self, setup: EnvSetup, num_envs: int, seed: int | None = None):
+    def __init__(self, setup: EnvSetup, num_envs: int, seed: int | None = None, autoreset_mode: Any = None):
+        self.autoreset_mode = autoreset_mode_of(autoreset_mode)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.setup = setup
         self.num_envs = num_envs
         self.single_observation_space = setup.single_observation_space
@@ -529,7 +632,19 @@ class AuvTrackVectorEnv(VectorEnv):
         for i in b.pending_resets():
             b.draw_start(int(i), self._generators[i])
         b.step(actions)
-        return b.observations(), b.REW.copy(), b.TERM.copy(), b.TRUNC.copy(), {}
+        infos: dict[str, Any] = {}
+        ended = b.TERM | b.TRUNC
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
+            final = b.observations()
+            infos["final_obs"] = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(ended):
+                infos["final_obs"][i] = final[i]
+                b.draw_start(int(i), self._generators[i])
+            infos["_final_obs"] = ended.copy()
+            infos["final_info"] = {}
+            infos["_final_info"] = ended.copy()
+            b.reset(ended)  # clears ES.done: the next step continues the new episodes
+        return b.observations(), b.REW.copy(), b.TERM.copy(), b.TRUNC.copy(), infos
 
     @property
     def action_scale(self) -> np.ndarray:
