@@ -3,6 +3,8 @@ site_description: Trajectory-tracking control of underactuated AUVs in Python
 repo_name: auvtrack
 docs_dir: docs
 strict: true
+exclude_docs: |
+  _hooks/
 theme:
   name: material
   features:
@@ -64,3 +66,7 @@ plugins:
             filters: ["!^_"]
             show_if_no_docstring: false
             merge_init_into_class: true
+            # Sphinx roles rendered as cross-references, each object documented once (docs/_hooks/griffe_reference.py)
+            extensions:
+              - docs/_hooks/griffe_reference.py:SphinxRoles
+              - docs/_hooks/griffe_reference.py:DocumentOnce

@@ -180,7 +180,7 @@ def time_steps(lib: ExportLibrary, trace: np.ndarray, repeats: int = BENCH_REPEA
     trace : ndarray, shape (n, n_meas)
         Measurements, one row per call (the export's ``measurements`` struct, field order).
     repeats : int
-        Passes through ``trace``, each from :func:`init`.
+        Passes through ``trace``, each from the C ``init()``.
 
     Returns
     -------

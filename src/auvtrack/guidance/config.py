@@ -1,7 +1,7 @@
 """Guidance settings of a scenario; they pack into the kernel's guidance row (:data:`auvtrack.guidance.row.GUIDE`).
 
 The row holds the guidance mode (a ``GUIDE_*`` code) and its gains, the vertical mode, and the path as
-:meth:`auvtrack.guidance.paths.Path.pack` gives it (``PATH_NONE`` when the run has no path; the kernel also uses
+:meth:`auvtrack.guidance.paths.Path.pack_into` writes it (``PATH_NONE`` when the run has no path; the kernel also uses
 the path for the cross-track metrics). Adding a guidance mode touches this module and :mod:`~auvtrack.guidance.row`
 (its name, code and settings) and the dispatch in :mod:`auvtrack.guidance.laws`, nothing else.
 """
