@@ -45,8 +45,8 @@ def runs():
 def test_los_leaves_the_offset_theory_predicts(runs):
     r = runs["los"]
     late = r.time > 500.0
-    u_r = 0.5 * (U + math.sqrt(U * U + 4.0 * VC * VC))
-    predicted = DELTA * math.tan(math.asin(VC / u_r))  # 3.93 m
+    u_r = U  # the speed loop holds the surge through the water
+    predicted = DELTA * math.tan(math.asin(VC / u_r))  # 4.08 m
     assert np.ptp(r["y"][late]) < 0.01  # settled
     assert r["y"][late].mean() == pytest.approx(predicted, rel=0.01)
     # and the heading crabs into the current by beta (west of north for an eastward current)

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import minimize_scalar
 from scipy.special import ellipe, ellipk
 
 from auvtrack.guidance.geometry import arc_length, is_arc_length, is_graph, path_point, path_points, project
@@ -562,16 +562,10 @@ def test_los_on_a_circle_converges_to_its_kinematic_equilibrium(turn):
 def _cross_current_crab(speed: float, current: float, rel_dir: float) -> tuple[float, float]:
     """Steady crab angle beta and flow speed u_r on a straight course in a current (flow along the body axis).
 
-    The current makes angle ``rel_dir`` with the course; the speed loop holds the absolute surge u = ``speed``:
-    u_r sin(beta) = V_c sin(rel_dir) (no drift off the course) and u_r = u - V_c cos(rel_dir + beta).
+    The current makes angle ``rel_dir`` with the course; the speed loop holds the surge through the water
+    u_r = ``speed``, and u_r sin(beta) = V_c sin(rel_dir) (no drift off the course).
     """
-    vc_across = current * math.sin(rel_dir)
-
-    def gap(u_r):
-        return u_r - (speed - current * math.cos(rel_dir + math.asin(vc_across / u_r)))
-
-    u_r = brentq(gap, abs(vc_across) + 1e-9, speed + 2 * current)
-    return math.asin(vc_across / u_r), u_r
+    return math.asin(current * math.sin(rel_dir) / speed), speed
 
 
 def test_pursuit_trails_the_reference_at_offset_d_sin_beta():
@@ -581,13 +575,12 @@ def test_pursuit_trails_the_reference_at_offset_d_sin_beta():
     along the line, so the heading is the crab angle beta to port of it and the vehicle sits at the lateral offset
     e = d sin(beta) from the line, d its distance to the target. Exactly, with the heading loop's error e_h and
     the course chi: e = d sin(beta - e_h - chi). A steady state exists when the point moves at the vehicle's
-    ground speed along the line, sqrt(u_r^2 - V_c^2) = sqrt(U u_r) (from u_r = U + V_c sin beta, sin beta =
-    V_c / u_r); the point is given that speed.
+    ground speed along the line, sqrt(u_r^2 - V_c^2) with u_r = U (the speed loop holds the surge through the
+    water, sin beta = V_c / u_r); the point is given that speed.
     """
     vc = 0.3
     beta, u_r = _cross_current_crab(U, vc, math.pi / 2)
-    assert u_r == pytest.approx(0.5 * (U + math.sqrt(U * U + 4 * vc * vc)), rel=1e-12)
-    r = _remus({"kind": "line", "speed": math.sqrt(U * u_r)}, {"mode": "pursuit"}, duration=400.0, current=vc,
+    r = _remus({"kind": "line", "speed": math.sqrt(u_r**2 - vc**2)}, {"mode": "pursuit"}, duration=400.0, current=vc,
                initial={"x": -20.0})  # fmt: skip
     t, x, y = r.time, r["x"], r["y"]
     late = (t > 250.0) & (t < t[-1] - 0.5)  # np.gradient is one-sided at the ends: leave them out
@@ -607,6 +600,7 @@ def test_pursuit_trails_the_reference_at_offset_d_sin_beta():
     course_err = TS**2 / 6.0 * np.max(p3) / np.min(np.hypot(xd, yd)[late])
     assert np.all(np.abs(e - d[late] * np.sin(crab - e_h - course[late])) <= 2.0 * d[late] * course_err + 1e-9)
     assert np.all(e > 3.5)  # a real offset (not the trivial e = d = 0): about 20 m sin(11 deg)
-    # the crab is the cross-current theory's, to a tenth of its difference from the naive asin(V_c / U)
-    naive = math.asin(vc / U)
-    np.testing.assert_allclose(crab, beta, rtol=0, atol=0.1 * abs(naive - beta))
+    # the crab is the cross-current theory's, to a tenth of its difference from a loop holding the surge over
+    # ground at U (u_r - V_c^2 / u_r = U)
+    over_ground = math.asin(vc / (0.5 * (U + math.sqrt(U * U + 4 * vc * vc))))
+    np.testing.assert_allclose(crab, beta, rtol=0, atol=0.1 * abs(over_ground - beta))

@@ -325,10 +325,10 @@ def _water_frame(vm, r, current):
 def test_vehicle_drifting_with_the_current_feels_no_force(name, cs, current):
     vm = MODELS[name]
     par = _neutral(name, cs)
-    x0 = np.zeros(vm.n_states)
-    x0[vm.state_names.index("psi")] = 2.0
-    x0 = _with_body_current(vm, x0, current)
-    r = _run([_spec(name, par, x0, current=current)], duration=20.0, ts=0.1)[0]
+    x_rel = np.zeros(vm.n_states)  # at rest in the water: a RunSpec's initial velocities are through the water
+    x_rel[vm.state_names.index("psi")] = 2.0
+    x0 = _with_body_current(vm, x_rel, current)
+    r = _run([_spec(name, par, x_rel, current=current)], duration=20.0, ts=0.1)[0]
     # the absolute body velocity stays the current's, the attitude level, the positions move at v_c (NED)
     np.testing.assert_allclose(
         r.states[:, vm.dof_start :],
@@ -347,7 +347,7 @@ def _two_flows(name, cs, x0, autopilot, actuators=None, duration=10.0, ts=0.05):
     vm = MODELS[name]
     par = _params(name, cs)
     still = _spec(name, par, x0, autopilot, actuators=actuators, label="still")
-    moving = _spec(name, par, _with_body_current(vm, x0, CURRENT), autopilot, CURRENT, actuators, label="current")
+    moving = _spec(name, par, x0, autopilot, CURRENT, actuators, label="current")  # x0's velocities: through the water
     a, b = _run([still, moving], duration, ts)
     return a, b, _water_frame(vm, b, CURRENT)
 

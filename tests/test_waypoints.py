@@ -250,12 +250,17 @@ def _crab_theory(bearing: float, speed: float = U, current: float = VC) -> tuple
 
     In steady straight flight the flow is along the body axis (v_r = 0): the ground velocity is u_r along the
     heading psi = bearing - beta plus the current. No drift off the course: u_r sin(beta) = V_c sin(theta_c -
-    bearing); the speed loop holds the absolute surge u = u_r + V_c cos(theta_c - psi) = U.
+    bearing); the speed loop holds the surge through the water, u_r = U.
     """
+    return math.asin(current * math.sin(CURRENT_DIR - bearing) / speed), speed
+
+
+def _crab_over_ground(bearing: float, speed: float = U, current: float = VC) -> float:
+    """The crab angle a speed loop on the surge over ground would give: u = u_r + V_c cos(theta_c - psi) = U."""
     rel = CURRENT_DIR - bearing
     across = current * math.sin(rel)
     u_r = brentq(lambda ur: ur - (speed - current * math.cos(rel + math.asin(across / ur))), abs(across) + 1e-9, 5.0)
-    return math.asin(across / u_r), u_r
+    return math.asin(across / u_r)
 
 
 def _segments(wps):
@@ -354,13 +359,13 @@ def test_crab_angle_and_its_alos_estimate_match_the_cross_current_theory():
 
     ALOS steers psi_d = gamma - beta_hat - atan(e / Delta); once e and the heading error e_h settle near zero the
     course equals the heading plus the crab angle only if beta_hat = beta. The tolerance is a tenth of the gap
-    between the theory and the naive asin(V_c,across / U) that forgets the flow speed u_r differs from U, so the
-    test resolves the speed loop's part of the theory; the slow settling left after 450 s is well inside it.
+    between the theory (the speed loop holds u_r = U through the water) and the crab angle of a loop holding the
+    surge over ground at U, so the test resolves which speed the loop holds; the slow settling left after 450 s is
+    well inside it.
     """
     bearing = math.radians(30.0)
     beta, u_r = _crab_theory(bearing)
-    naive = math.asin(VC * math.sin(CURRENT_DIR - bearing) / U)
-    tol = 0.1 * abs(beta - naive)
+    tol = 0.1 * abs(beta - _crab_over_ground(bearing))
     assert tol > 1e-3  # 0.07 deg: a sharp test (beta = 10.7 deg)
     end = [1200.0 * math.cos(bearing), 1200.0 * math.sin(bearing)]
     r = _run(_scenario({"kind": "waypoints", "waypoints": [[0.0, 0.0], end]}, {"mode": "alos"}, 600.0,
@@ -374,4 +379,6 @@ def test_crab_angle_and_its_alos_estimate_match_the_cross_current_theory():
     assert r["crab_hat"][0] == 0.0 and abs(r["crab_hat"][t < 20.0][-1] - beta) > 10 * tol
     # the heading crabs into the current: psi = bearing - beta (the course stays on the bearing)
     np.testing.assert_allclose(r["psi"][late], bearing - beta, rtol=0, atol=tol)
-    assert u_r < U  # the current's along-track part carries it: less flow speed for the same surge over ground
+    # over ground it makes u_r cos(beta) along the course plus the current's along-track part
+    progress = np.gradient(r["along_track"], t)[late].mean()
+    assert progress == pytest.approx(u_r * math.cos(beta) + VC * math.cos(CURRENT_DIR - bearing), abs=2e-3)
