@@ -33,17 +33,21 @@ import numpy as np
 from auvtrack.io import atomic_write
 
 __all__ = [
+    "MIN_TEXT_KEY",
     "SAVE_DPI",
     "FigureWriter",
     "columns_of",
     "decimate_path",
     "decimate_series",
     "envelope_indices",
+    "min_text_px",
     "save_figure",
     "usable_cpus",
 ]
 
 SAVE_DPI = 110  # the resolution auvtrack saves its figures at [dots per inch]
+
+MIN_TEXT_KEY = "auvtrack:min-text-px"  # PNG text chunk: pixel height of the figure's smallest text
 
 
 def columns_of(fig, dpi: float = SAVE_DPI) -> int:
@@ -194,7 +198,39 @@ def save_figure(fig, path: str | Path, dpi: float = SAVE_DPI) -> Path:
         ``path``.
     """
     path = Path(path)
-    return atomic_write(path, lambda p: fig.savefig(p, format=path.suffix.lstrip(".") or "png", dpi=dpi))
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    metadata = {MIN_TEXT_KEY: f"{min_text_px(fig, dpi):.2f}"} if fmt == "png" else None
+    return atomic_write(path, lambda p: fig.savefig(p, format=fmt, dpi=dpi, metadata=metadata))
+
+
+def min_text_px(fig, dpi: float = SAVE_DPI) -> float:
+    """Height of the smallest text drawn in ``fig`` at ``dpi``: its font size [pt] times ``dpi / 72`` [px].
+
+    The figure is laid out first (``draw_without_rendering``: tick labels exist only once the figure is drawn).
+    Only visible, non-empty text counts; ``inf`` when there is none. The report (:mod:`auvtrack.report_html`)
+    reads it from the PNG to never show the figure so small that this text is illegible.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    dpi : float
+        Resolution it is saved at [dots per inch].
+
+    Returns
+    -------
+    float
+        Pixel height of the smallest font [px].
+    """
+    from matplotlib.text import Text
+
+    fig.draw_without_rendering()
+    sizes = [
+        t.get_fontsize()
+        for t in fig.findobj(Text)
+        if t.get_visible() and t.get_text().strip() and (t.axes is None or t.axes.get_visible())
+    ]
+    return min(sizes) * dpi / 72.0 if sizes else float("inf")
 
 
 # modules a worker needs to unpickle and write any figure of the package, imported once by the forkserver

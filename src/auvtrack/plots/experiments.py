@@ -227,5 +227,5 @@ def plot_pareto(outcomes: list[ExperimentOutcome]) -> Figure:
         ax.set_xlabel("actuator activity [full-scale swings / s]")
         ax.set_ylabel(f"RMSE [{unit}]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=8, loc="best")  # 8 pt: legible when the figure is shown 390 px wide
     return fig

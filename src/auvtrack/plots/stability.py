@@ -102,7 +102,7 @@ def plot_surge_time_constant(
     finite = tau[np.isfinite(tau)]
     if finite.size and finite.max() > finite.min():
         cs = ax.contour(kp_g, kd_g, tau, levels=8, colors="white", linewidths=0.7)
-        ax.clabel(cs, fmt="%.2g s", fontsize=7)
+        ax.clabel(cs, fmt="%.2g s", fontsize=9)  # 9 pt: legible when the figure is shown on a phone
     fig.colorbar(mesh, ax=ax, label=r"$\tau_d = (m_{11} + K_d)/(d_{11} + K_p)$ [s]")
     ax.set_xlabel(r"$K_p$ [N s/m]")
     ax.set_ylabel(r"$K_d$ [kg]")

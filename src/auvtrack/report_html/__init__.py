@@ -19,7 +19,8 @@ test, or a reader with the developer tools open, can check each cell against the
 
 The markup is jinja2 templates (``templates/``, autoescaped; :mod:`.render`); the pieces of a cell are in
 :mod:`.cells`, and each report is built by its own module (:mod:`.reproduce`, :mod:`.campaign`,
-:mod:`.sensitivity`). This package is a leaf (it imports :mod:`auvtrack.io` and :mod:`auvtrack._version` only).
+:mod:`.sensitivity`). This package is a leaf (it imports :mod:`auvtrack.io`, :mod:`auvtrack.figures` and
+:mod:`auvtrack._version` only).
 """
 
 from __future__ import annotations

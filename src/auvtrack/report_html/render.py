@@ -27,6 +27,7 @@ import jinja2
 from markupsafe import Markup
 
 from auvtrack._version import __version__
+from auvtrack.figures import MIN_TEXT_KEY
 from auvtrack.io import atomic_write_text
 
 __all__ = [
@@ -51,8 +52,6 @@ CSS = (TEMPLATES / "report.css").read_text(encoding="utf-8")
 CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
 
 LEGIBLE_PX = 9.0  # the smallest text height a figure may be shown at [CSS px]
-
-MIN_TEXT_KEY = "auvtrack:min-text-px"  # PNG tEXt keyword: height of the figure's smallest text [image px]
 
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg", ".jpeg": "image/jpeg"}
 
