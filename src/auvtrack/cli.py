@@ -589,6 +589,15 @@ def _mount_campaign() -> None:
 _mount_campaign()
 
 
+def _mount_fmu() -> None:
+    from auvtrack.cli_fmu import export_fmu
+
+    _command(name="export-fmu")(export_fmu)
+
+
+_mount_fmu()
+
+
 @_command(name="list")
 def list_scenarios() -> None:
     """List the scenario files shipped with the package."""

@@ -96,7 +96,9 @@ class _Loop:
         psi_ref, z_ref, theta_input = guidance_sample(self.model, s, self.g, self.gs, self.ctl, r, self.ts)
         refs = {"u_ref": r[REF.u], "z_ref": z_ref, "theta_ref": theta_input, "psi_ref": psi_ref}
         meas = dict(zip(self.state_names, s, strict=True))  # still water: the speed through the water is u
-        return [float(refs[src[10:]] if src.startswith("reference:") else meas[src[8:]]) for src in self.sources.values()]
+        return [
+            float(refs[src[10:]] if src.startswith("reference:") else meas[src[8:]]) for src in self.sources.values()
+        ]
 
 
 def _open(path: Path, name: str):
