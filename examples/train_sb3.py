@@ -1,17 +1,18 @@
 """Train a small PPO policy for the heading and depth loops of ``paper/comprehensive`` with stable-baselines3.
 
-Not run in CI. Needs the ``[rl]`` extra and stable-baselines3 (which brings PyTorch)::
+Not run in CI. Needs stable-baselines3 and PyTorch; install torch's CPU build first, or pip brings a CUDA one::
 
-    python -m pip install -e ".[rl]" stable-baselines3
+    python -m pip install torch --index-url https://download.pytorch.org/whl/cpu
+    python -m pip install -e ".[sb3]"
     python examples/train_sb3.py --timesteps 200000 --out heading_depth_ppo.zip
 
 The policy replaces the scenario's heading and depth controllers (its actions are the yaw moment and the pitch
 reference, normalised to [-1, 1]); the speed and pitch loops keep the scenario's PID, and the vehicle, actuators,
 references and pursuit guidance are the scenario's (see ``auvtrack.gym``). Episodes are cut to ``--episode-steps``
 samples (20 s by default) so that PPO sees many starts; each start is a seeded perturbation of the scenario's.
-stable-baselines3 has its own vector-env interface, so it gets ``--envs`` single envs through ``make_vec_env``.
-At the end the script compares the trained policy's mean return with that of zero commands (no yaw moment, a level
-pitch reference) over the same five held-out seeded starts.
+PPO collects from ``--envs`` vehicles of the native vector env (one compiled call per step) through
+:func:`auvtrack.gym.sb3.make_sb3_env`, which also sets torch to one thread. At the end the script compares the
+trained policy's mean return with that of zero commands over the same five held-out seeded starts.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import argparse
 import numpy as np
 
 from auvtrack.gym import make
+from auvtrack.gym.sb3 import make_sb3_env
 
 
 def evaluate(policy, episodes: int, episode_steps: int, seed: int) -> float:
@@ -52,7 +54,7 @@ def evaluate(policy, episodes: int, episode_steps: int, seed: int) -> float:
 def main() -> None:
     """Train, save, and compare with a zero policy (the actuators at their trim commands)."""
     from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecMonitor
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--timesteps", type=int, default=200_000, help="PPO training steps")
@@ -62,9 +64,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
-    venv = make_vec_env(
-        lambda: make("paper/comprehensive", max_steps=args.episode_steps), n_envs=args.envs, seed=args.seed
-    )
+    venv = VecMonitor(make_sb3_env("paper/comprehensive", args.envs, seed=args.seed, max_steps=args.episode_steps))
     model = PPO("MlpPolicy", venv, n_steps=1024, batch_size=256, gamma=0.995, seed=args.seed, verbose=1)
     model.learn(total_timesteps=args.timesteps)
     model.save(args.out)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numba
+import pytest
 
 from auvtrack.compile_notice import MESSAGE, announce_compilation
 
@@ -54,3 +55,24 @@ def test_default_callback_prints_the_message_on_stderr(capsys):
         _fresh()(1.0)
     err = capsys.readouterr().err
     assert err.count(MESSAGE) == 1
+
+
+def test_the_envs_first_reset_announces_a_compilation_once(monkeypatch, capsys):
+    pytest.importorskip("gymnasium")
+    import auvtrack.gym.env as gym_env
+    from auvtrack.gym import make
+    from auvtrack.gym.compiled import reset_batch
+
+    @numba.njit(cache=False)
+    def fresh_reset(mask, model, a, ctl, bank, ref, d, g, task, ts, X0, CU, S, CSt, FZ, GS, ES_, RNG, OBS_):
+        reset_batch(mask, model, a, ctl, bank, ref, d, g, task, ts, X0, CU, S, CSt, FZ, GS, ES_, RNG, OBS_)
+
+    # a reset function this process has not compiled, as on a machine with a cold cache
+    monkeypatch.setattr(gym_env, "reset_batch", fresh_reset)
+    monkeypatch.setattr(gym_env, "_warm", set())
+    monkeypatch.setattr(gym_env, "_announced", False)
+    env = make("paper/comprehensive", max_steps=5, seed=0)
+    env.reset()
+    env.reset()
+    env.step(env.action_space.sample())
+    assert capsys.readouterr().err.count(MESSAGE) == 1

@@ -20,6 +20,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from auvtrack.compile_notice import announce_compilation, print_notice
 from auvtrack.control.laws import CP, CT_OFF, N_CS
 from auvtrack.disturbance.current import CURRENT
 from auvtrack.errors import ConfigError
@@ -328,6 +329,27 @@ def autoreset_mode_of(value: Any) -> AutoresetMode:
     return mode
 
 
+_announced = False  # the compile notice is said once per process
+_warm: set[str] = set()  # compiled functions already called in this process (no compilation to announce)
+
+
+def _notice() -> None:
+    global _announced
+    if not _announced:
+        _announced = True
+        print_notice()
+
+
+def _first_call(name: str, fn: Any, *args: Any) -> None:
+    """Call ``fn(*args)``; on its first call in this process, announce a numba compilation if one happens."""
+    if name in _warm:
+        fn(*args)
+        return
+    with announce_compilation(_notice):
+        fn(*args)
+    _warm.add(name)
+
+
 class _Batch:
     """N environments of one setup in preallocated arrays, stepped by the compiled functions."""
 
@@ -379,7 +401,8 @@ class _Batch:
     def reset(self, mask: np.ndarray) -> None:
         """Start the masked environments from their drawn starts (compiled)."""
         s = self.setup
-        reset_batch(mask, self.model, self.a, self.ctl, self.bank, self.ref, self.d, self.g, s.task, s.sample_time,
+        _first_call("reset", reset_batch, mask, self.model, self.a, self.ctl, self.bank, self.ref, self.d, self.g,
+                    s.task, s.sample_time,
                     self.X0, self.CU, self.S, self.CS, self.FZ[0], self.GS, self.ES, self.RNG, self.OBS)  # fmt: skip
 
     def step(self, actions: Any) -> None:
@@ -387,13 +410,15 @@ class _Batch:
         s = self.setup
         np.copyto(self.ACT, np.reshape(actions, self.ACT.shape), casting="unsafe")
         if self.n_chunks == 1:  # the same per-environment code, without the parallel launch
-            _step_range(0, self.n, self.model, self.p, self.pc, self.a, self.ctl, self.bank, self.ref, self.d, self.g,
+            _first_call("serial", _step_range, 0, self.n, self.model, self.p, self.pc, self.a, self.ctl, self.bank,
+                        self.ref, self.d, self.g,
                         s.task, s.sample_time, s.substeps, self.X0, self.CU, self.ACT, self.S, self.W[0], self.CS,
                         self.FZ[0], self.GS, self.ES, self.RNG, self.OBS, self.REW, self.TERM, self.TRUNC)  # fmt: skip
             return
-        step_batch(self.model, self.p, self.pc, self.a, self.ctl, self.bank, self.ref, self.d, self.g, s.task,
-                   s.sample_time, s.substeps, self.n_chunks, self.X0, self.CU, self.ACT, self.S, self.W, self.CS,
-                   self.FZ, self.GS, self.ES, self.RNG, self.OBS, self.REW, self.TERM, self.TRUNC)  # fmt: skip
+        _first_call("parallel", step_batch, self.model, self.p, self.pc, self.a, self.ctl, self.bank, self.ref,
+                    self.d, self.g, s.task, s.sample_time, s.substeps, self.n_chunks, self.X0, self.CU, self.ACT,
+                    self.S, self.W, self.CS, self.FZ, self.GS, self.ES, self.RNG, self.OBS, self.REW, self.TERM,
+                    self.TRUNC)  # fmt: skip
 
     def observations(self) -> np.ndarray:
         """A copy of the observations in the setup's dtype, shape (n, n_obs)."""
