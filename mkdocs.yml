@@ -22,6 +22,7 @@ nav:
       - The REMUS 100 in a current: tutorials/remus.md
       - "Path following: guidance, sensors, EKF": tutorials/guidance.md
       - Export a controller to C: tutorials/export-c.md
+      - Co-simulate the controller as an FMU: tutorials/fmu.md
       - Train a policy in the Gymnasium env: tutorials/gym.md
   - Reference:
       - reference/index.md
@@ -38,6 +39,7 @@ nav:
       - Campaigns: reference/campaign.md
       - Plots, figures and reports: reference/plots.md
       - C export: reference/export.md
+      - FMI co-simulation units: reference/fmi.md
       - Gymnasium environment: reference/gym.md
       - Command line: reference/cli.md
       - Errors, I/O, layouts: reference/support.md
