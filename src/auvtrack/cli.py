@@ -8,6 +8,7 @@ error handling, the output-directory and figure helpers; each command body only 
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 import sys
@@ -35,10 +36,22 @@ def _summary(fn) -> str:
 
 
 def _command(**kwargs):
-    """``app.command`` with the short help taken from the docstring's first paragraph."""
+    """``app.command`` with the short help taken from the docstring's first paragraph.
+
+    Every command announces numba's first compilation on standard error (a cold first run compiles the kernel for
+    a minute or more; :mod:`auvtrack.compile_notice`), unless ``-q``.
+    """
 
     def register(fn):
-        return app.command(short_help=_summary(fn), **kwargs)(fn)
+        @functools.wraps(fn)  # typer reads the signature through __wrapped__
+        def announcing(*args, **kwargs):
+            from auvtrack.compile_notice import MESSAGE, announce_compilation
+            from auvtrack.verbosity import quiet
+
+            with announce_compilation(lambda: None if quiet() else typer.echo(MESSAGE, err=True)):
+                return fn(*args, **kwargs)
+
+        return app.command(short_help=_summary(fn), **kwargs)(announcing)
 
     return register
 
@@ -56,8 +69,39 @@ def _root(
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
     ] = False,
+    verbose: Annotated[
+        int,
+        typer.Option(
+            "--verbose", "-v", count=True, show_default=False, help="Say more: -v what runs and is written, -vv debug."
+        ),
+    ] = 0,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Errors and results only; no progress bars.")] = False,
 ) -> None:
     """Trajectory-tracking control of underactuated AUVs (Fan et al. 2025 and beyond)."""
+    from auvtrack.verbosity import configure
+
+    if verbose and quiet:
+        _fail(f"--quiet: cannot be combined with --verbose (got -q and {'-' + 'v' * verbose})")
+    configure(verbose, quiet)
+
+
+def _progress(console, *columns):
+    """A rich progress display on ``console`` (not drawn with ``-q``)."""
+    from rich.progress import Progress
+
+    from auvtrack.verbosity import quiet
+
+    return Progress(*columns, console=console, transient=False, disable=quiet())
+
+
+def _unknown_name(option: str, noun: str, name: str, known) -> None:
+    """Fail on an unknown name with the close matches first (difflib), then the known ones."""
+    import difflib
+
+    known = sorted(known)
+    close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
+    hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+    _fail(f"{option}: unknown {noun} {name!r}; {hint}known: {', '.join(known)}")
 
 
 def _fail(message: str, code: int = 2) -> None:
@@ -120,31 +164,59 @@ def _write_runs(outcome, runs_dir: Path, fmt: str) -> list[Path]:
 
 
 def _results_table(outcomes):
+    """The results table, with only the columns that what was run can fill.
+
+    The paper's columns (its normalised RMSE and time constants) appear only for scenarios that carry the paper's
+    numbers; our nRMSE (the paper's sum-to-one normalisation, meaningful only beside the paper's) with them; tau
+    only for the speed and depth experiments; the draws' interval only when there were draws.
+    """
     from rich.table import Table
 
-    table = Table(title="ours beside the paper (normalized RMSE is sum-to-one over the controllers of an experiment)")
-    cols = ("experiment", "controller", "RMSE", "mean [95% CI] over draws", "nRMSE", "paper nRMSE", "tau [s]",
-            "paper tau [s]", "note")  # fmt: skip
-    for col in cols:
-        table.add_column(col, justify="right" if col not in ("experiment", "controller", "note") else "left")
-    for o in outcomes:
+    def tau_key(sc) -> str:
+        return "tau_effective" if sc.paper_tau_kind == "effective" else "tau63"
+
+    paper = any(o.scenario.paper_nrmse or o.scenario.paper_tau for o in outcomes)
+    with_tau = any(row.get(tau_key(o.scenario)) is not None for o in outcomes for row in o.table.values())
+    with_draws = any(o.draws is not None for o in outcomes)
+    with_note = any(row.get("diverged") for o in outcomes for row in o.table.values())
+
+    def cells(o, name: str, row) -> dict[str, str]:
         sc = o.scenario
         unit = {"speed": "m/s", "heading": "rad"}.get(sc.metric, "m")
-        tau_key = "tau_effective" if sc.paper_tau_kind == "effective" else "tau63"
+        tau, paper_tau = row.get(tau_key(sc)), sc.paper_tau.get(name)
+        tau_kind = "eff" if tau_key(sc) == "tau_effective" else "tau63"
+        nrmse = row.get("nrmse")
+        return {
+            "RMSE": f"{row['rmse']:.4g} {unit}",
+            "mean [95% CI] over draws": _interval_text(o, name),
+            "nRMSE": f"{nrmse:.3f}" if sc.paper_nrmse and nrmse is not None and nrmse == nrmse else "-",
+            "paper nRMSE": f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
+            "tau [s]": f"{tau:.2f} ({tau_kind})" if tau is not None else "-",
+            "paper tau [s]": f"{paper_tau:.2f}" if paper_tau is not None else "-",
+            "note": "DIVERGED" if row.get("diverged") else "",
+        }
+
+    shown = {
+        "RMSE": True, "mean [95% CI] over draws": with_draws, "nRMSE": paper, "paper nRMSE": paper,
+        "tau [s]": with_tau, "paper tau [s]": paper and with_tau, "note": with_note,
+    }  # fmt: skip
+    title = (
+        "ours beside the paper (normalized RMSE is sum-to-one over the controllers of an experiment)"
+        if paper
+        else "results (RMSE of each scenario's tracked error)"
+    )
+    table = Table(title=title)
+    table.add_column("experiment" if paper else "scenario")
+    table.add_column("controller")
+    for col, on in shown.items():
+        if on:
+            table.add_column(col, justify="left" if col == "note" else "right")
+    for o in outcomes:
+        sc = o.scenario
         for i, (name, row) in enumerate(o.table.items()):
-            tau = row.get(tau_key)
-            paper_tau = sc.paper_tau.get(name)
-            table.add_row(
-                f"{sc.name} ({sc.paper_section})" if i == 0 else "",
-                name,
-                f"{row['rmse']:.4g} {unit}",
-                _interval_text(o, name),
-                f"{row['nrmse']:.3f}" if row.get("nrmse") is not None and row["nrmse"] == row["nrmse"] else "-",
-                f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
-                f"{tau:.2f} ({'eff' if tau_key == 'tau_effective' else 'tau63'})" if tau is not None else "-",
-                f"{paper_tau:.2f}" if paper_tau is not None else "-",
-                "DIVERGED" if row.get("diverged") else "",
-            )
+            values = cells(o, name, row)
+            label = (f"{sc.name} ({sc.paper_section})" if sc.paper_section else sc.name) if i == 0 else ""
+            table.add_row(label, name, *(values[col] for col, on in shown.items() if on))
         table.add_section()
     return table
 
@@ -208,24 +280,24 @@ def reproduce(
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)
-    unknown = [n for n in names if n not in PAPER_EXPERIMENTS]
-    if unknown:
-        _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
+    for n in names:
+        if n not in PAPER_EXPERIMENTS:
+            _unknown_name("--only", "experiment", n, PAPER_EXPERIMENTS)
     if fmt not in ("parquet", "csv"):
         _fail(f"--format: must be parquet or csv (got {fmt!r})")
     scenarios = [load_scenario(f"paper/{n}") for n in names]  # validate everything before running anything
     _check_draw_budget(scenarios, draws)
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
     from auvtrack.experiments import run_experiment, summary_json
 
     console = _console()
     outcomes = []
     fig_dir = out / "figures"
-    with Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(), console=console, transient=False,
+    with _progress(
+        console, TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
     ) as progress, _figure_writer(figures, len(scenarios) + 4) as writer:  # fmt: skip
         task = progress.add_task("compiling / simulating", total=len(scenarios))
         if writer is not None:  # figures are written by worker processes while the experiments run
@@ -351,7 +423,7 @@ def run(
     sc = load_scenario(scenario, sets)
     for c in controller or []:
         if c not in sc.controllers:
-            _fail(f"--controller: unknown controller {c!r}; known: {', '.join(sorted(sc.controllers))}")
+            _unknown_name("--controller", "controller", c, sc.controllers)
     from auvtrack.sim.limits import check_memory
 
     check_memory(sc.simulation, len(controller or sc.compare), what="auvtrack run")  # before sampling anything
@@ -450,7 +522,7 @@ def certify(
     names = list(controller) if controller else list(sc.compare)
     for name in names:
         if name not in sc.controllers:
-            _fail(f"--controller: unknown controller {name!r}; known: {', '.join(sorted(sc.controllers))}")
+            _unknown_name("--controller", "controller", name, sc.controllers)
     cruise = speed if speed is not None else cruise_speed(sample_references(sc.reference, sc.simulation))
     reports, extra = {}, {}
     for name in names:
@@ -516,11 +588,11 @@ def tune(
             _fail(f"--family: must be one of {', '.join(tuning.FAMILIES)} (got {f!r})")
     if write and sorted(families) != sorted(tuning.FAMILIES):
         _fail(f"--write rewrites the whole tuned section (PID, FLC and FAPID): drop --family (got {families})")
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
-    with Progress(
-        TextColumn("[bold]tuning"), BarColumn(), TextColumn("{task.completed}/{task.total} admissible candidates"),
-        TimeRemainingColumn(), console=_console(),
+    with _progress(
+        _console(), TextColumn("[bold]tuning"), BarColumn(),
+        TextColumn("{task.completed}/{task.total} admissible candidates"), TimeRemainingColumn(),
     ) as progress:  # fmt: skip
         stages = len(set(families) | {"PID"}) * len(suite.cases)  # the PID baseline is always tuned first
         task = progress.add_task("tuning", total=stages * tuning.N_ADMISSIBLE)
@@ -600,11 +672,32 @@ _mount_fmu()
 
 @_command(name="list")
 def list_scenarios() -> None:
-    """List the scenario files shipped with the package."""
+    """List the scenarios and campaigns shipped with the package."""
+    import shutil
+    import textwrap
+
+    from auvtrack.campaign.spec import load_campaign, shipped_campaigns
     from auvtrack.scenarios.loader import load_scenario, shipped_scenarios
 
-    for name in shipped_scenarios():
-        typer.echo(f"{name:24s} {load_scenario(name).description}")
+    sections = {
+        "scenarios (auvtrack run NAME)": [(n, load_scenario(n).description) for n in shipped_scenarios()],
+        "campaigns (auvtrack campaign NAME)": [(n, load_campaign(n).description) for n in shipped_campaigns()],
+    }
+    width = shutil.get_terminal_size((100, 24)).columns
+    name_width = max(len(n) for rows in sections.values() for n, _ in rows) + 4  # indent, name, gap
+    for title, rows in sections.items():
+        typer.echo(title)
+        for name, text in rows:
+            if width - name_width >= 30:  # the description wraps in its own column, between words
+                lines = textwrap.wrap(text, width - name_width - 1) or [""]
+                typer.echo(f"  {name:{name_width - 2}s}{lines[0]}")
+                for line in lines[1:]:
+                    typer.echo(" " * name_width + line)
+            else:  # too narrow for two columns: the name, then its description indented below
+                typer.echo(f"  {name}")
+                for line in textwrap.wrap(text, max(width - 4, 20)):
+                    typer.echo(f"    {line}")
+        typer.echo("")
 
 
 @_command()
@@ -633,25 +726,25 @@ def sensitivity(
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)
-    unknown = [n for n in names if n not in PAPER_EXPERIMENTS]
-    if unknown:
-        _fail(f"--only: unknown experiment {unknown[0]!r}; choose from {', '.join(PAPER_EXPERIMENTS)}")
+    for n in names:
+        if n not in PAPER_EXPERIMENTS:
+            _unknown_name("--only", "experiment", n, PAPER_EXPERIMENTS)
     if draws < 2:
         _fail(f"--draws: must be >= 2 (got {draws})")
     _check_outputs(out, json_file)
     from auvtrack.scenarios.loader import load_scenario
 
     _check_draw_budget([load_scenario(f"paper/{n}") for n in names], draws)
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
     from auvtrack import sensitivity as sens
     from auvtrack.io import atomic_write_text
 
     console = _console()
-    with Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(), console=console, transient=False,
+    with _progress(
+        console, TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
     ) as progress:  # fmt: skip
         task = progress.add_task("compiling / simulating", total=None)
 
@@ -745,12 +838,35 @@ def usage_error_line(exc, argv: list[str]) -> str:
     return " ".join(exc.format_message().split()) + f" (see '{command} --help')"
 
 
+def _flags_shown_as_flags(group) -> None:
+    """Drop the ``<bool>`` type that typer's help prints after every flag (``--float32 <bool>``, ``--help <bool>``).
+
+    A flag takes no value, so its help line must not show one: typer renders a parameter's metavar, and an empty
+    metavar renders nothing.
+    """
+    for command in [group, *getattr(group, "commands", {}).values()]:
+        for param in command.params:
+            if getattr(param, "is_flag", False) or getattr(param, "count", False):
+                param.metavar = ""
+        make_help = command.get_help_option
+
+        def help_option(ctx, make_help=make_help):
+            option = make_help(ctx)
+            if option is not None:
+                option.metavar = ""
+            return option
+
+        command.get_help_option = help_option
+
+
 def main() -> None:
     """Console-script entry point: run the app, turning a user's mistake into one line and exit code 2."""
     exceptions = _click_exceptions()
     argv = sys.argv[1:]
     try:
-        code = typer.main.get_command(app).main(args=argv, prog_name="auvtrack", standalone_mode=False)
+        command = typer.main.get_command(app)
+        _flags_shown_as_flags(command)
+        code = command.main(args=argv, prog_name="auvtrack", standalone_mode=False)
         sys.exit(code if isinstance(code, int) else 0)
     except exceptions.NoArgsIsHelpError as exc:  # `auvtrack` alone: the help text, as click prints it
         exc.show()

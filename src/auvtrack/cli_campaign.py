@@ -16,6 +16,7 @@ from typing import Annotated
 import typer
 
 from auvtrack.errors import ConfigError
+from auvtrack.verbosity import quiet
 
 
 def _console(stderr: bool = False):
@@ -112,7 +113,7 @@ def campaign_command(
     try:
         outcome = run_campaign(
             campaign, target_dir, scheduler=scheduler, dask_local=dask_local, chunk_size=chunk_size,
-            progress=True, console=_console(stderr=True),
+            progress=not quiet(), console=_console(stderr=True),
         )  # fmt: skip
     except KeyboardInterrupt:
         done = len(finished_chunks(target_dir))

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,6 +34,8 @@ from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.result import Result
 from auvtrack.sim.runner import run_batch_specs
+
+log = logging.getLogger(__name__)
 
 # the reference whose steps define the time constants, per metric
 STEP_CHANNEL = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}
@@ -49,7 +52,7 @@ def run_step_metrics(result: Result, metric: str, sample_time: float) -> dict[st
     result : Result
         A recorded run.
     metric : {"speed", "depth"}
-        Which channel (u or z) and its reference.
+        Which channel (the speed through the water, or z) and its reference.
     sample_time : float
         Spacing of the recorded samples [s].
 
@@ -60,6 +63,8 @@ def run_step_metrics(result: Result, metric: str, sample_time: float) -> dict[st
     """
     y_name, ref_name = STEP_CHANNEL[metric]
     t, y, ref = result.time, result[y_name], result[ref_name]
+    if metric == "speed":  # the speed through the water, which the loop regulates (u over ground plus u_c)
+        y = ref - result["e_speed"]
     ref_ext = np.concatenate([[y[0]], ref])
     if not np.any(np.abs(np.diff(ref_ext)) > 1e-9):  # e.g. a run shorter than its first step
         return None
@@ -170,7 +175,9 @@ def run_experiment(
         Seed of the draws.
     """
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
-    results = run_batch_specs(scenario_runs(sc, controllers), sc.simulation)
+    specs = scenario_runs(sc, controllers)
+    log.info("%s: nominal run of %s", sc.name, ", ".join(s.label for s in specs))
+    results = run_batch_specs(specs, sc.simulation)
     by_name = {r.label: r for r in results}
     errors = {name: tracked_error(r, sc) for name, r in by_name.items()}
     table = {name: _run_metrics(r, errors[name], sc) for name, r in by_name.items()}
@@ -178,6 +185,7 @@ def run_experiment(
     for name, value in outcome.nrmse().items():
         table[name]["nrmse"] = value
     if n_draws >= 2:
+        log.info("%s: %d seeded draws x %d controllers (seed %d)", sc.name, n_draws, len(by_name), seed)
         outcome.draws = compare_over_draws(sc, list(by_name), n_draws=n_draws, seed=seed)
     return outcome
 

@@ -8,6 +8,7 @@ user's file says; names that become file names must pass :func:`check_file_name`
 from __future__ import annotations
 
 import difflib
+import logging
 import os
 import re
 import tempfile
@@ -17,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from auvtrack.errors import ConfigError
+
+log = logging.getLogger(__name__)
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -50,6 +53,7 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+    log.info("wrote %s", path)
     return path
 
 
