@@ -249,3 +249,12 @@ def test_a_misspelt_scenario_name_suggests_the_close_ones(cli):
 def test_a_usage_error_is_one_line_naming_the_option_and_the_value(cli, args, named, shown):
     line = _one_line_error(*cli(*args))
     assert named in line and shown in line and "╭" not in line
+
+
+def test_a_gym_env_of_an_enormous_duration_is_refused_before_allocating():
+    pytest.importorskip("gymnasium")
+    from auvtrack.gym import make
+
+    with pytest.raises(ConfigError) as info:  # was a numpy MemoryError for 745 GiB of references
+        make("paper/speed", controlled="speed", overrides={"simulation.duration": 1e9})
+    assert "simulation.duration" in str(info.value) and "GiB" in str(info.value)

@@ -215,6 +215,10 @@ def build_setup(
         raise ConfigError("scenario", scenario, "give a shipped scenario name, a scenario file or a Scenario")
     if not isinstance(controller, str):
         raise ConfigError("controller", controller, "give a controller family name")
+    from auvtrack.sim.limits import check_memory
+
+    # the episode's references are sampled over the whole duration: the estimate and limit of `auvtrack run`
+    check_memory(sc.simulation, 1, record=False, what="the environment's references")
     if actions not in ("normalized", "physical"):
         raise ConfigError("actions", actions, "must be 'normalized' or 'physical'")
     dt = np.dtype(dtype)
