@@ -351,8 +351,18 @@ def current_surge(model, s, cu, speed, direction):
 def water_speed(model, s, cu, speed, direction):
     """Surge speed through the water u_w = u - u_c [m/s] (u itself in still water, bit for bit).
 
-    What the speed loop regulates and the control surfaces' authority follows. Parameters as
-    :func:`current_surge`; the state's surge u is over ground.
+    What the speed loop regulates and the control surfaces' authority follows; the state's surge u is over ground.
+
+    Parameters
+    ----------
+    model : int
+        Vehicle model code.
+    s : ndarray, shape (n_states,)
+        The model's state.
+    cu : ndarray, shape (N_CURRENT,)
+        Packed current.
+    speed, direction : float
+        Horizontal current speed [m/s] and the direction it flows toward [rad] at this sample.
     """
     return vehicle_outputs(model, s)[5] - current_surge(model, s, cu, speed, direction)
 
