@@ -171,3 +171,29 @@ class Chromium:
                 self.proc.kill()
                 self.proc.wait(timeout=10)
             self.log.close()
+
+
+def print_to_pdf(browser: Chromium, path: Path, paper: tuple[float, float] = (8.27, 11.69), margin: float = 0.5):
+    """The page as the browser prints it (its ``@media print`` rules, A4 by default) written to ``path`` as PDF.
+
+    Parameters
+    ----------
+    browser : Chromium
+        The session showing the page.
+    path : Path
+        Where to write the PDF.
+    paper : (float, float)
+        Paper width and height [inch].
+    margin : float
+        Every margin [inch].
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    data = browser.send("Page.printToPDF", paperWidth=paper[0], paperHeight=paper[1], marginTop=margin,
+                        marginBottom=margin, marginLeft=margin, marginRight=margin, printBackground=False,
+                        preferCSSPageSize=False)["data"]  # fmt: skip
+    path.write_bytes(base64.b64decode(data))
+    return path

@@ -234,6 +234,64 @@ def test_every_figure_is_embedded_byte_for_byte(tmp_path):
         report_html.figure_html(tmp_path / "x.gif")
 
 
+def test_min_text_px_is_the_smallest_drawn_text_and_the_report_keeps_it_legible(tmp_path):
+    from matplotlib.figure import Figure
+
+    from auvtrack.figures import MIN_TEXT_KEY, SAVE_DPI, min_text_px, save_figure
+
+    fig = Figure(figsize=(6, 3))
+    ax = fig.add_subplot()
+    ax.plot([0, 1], [1, 0], label="line")
+    ax.set_title("title", fontsize=14)
+    ax.legend(fontsize=9)
+    ax.tick_params(labelsize=6.5)  # tick labels exist only once drawn: the smallest text here
+    hidden = fig.add_axes((0, 0, 0.1, 0.1))
+    hidden.set_title("hidden", fontsize=2)
+    hidden.set_visible(False)  # a hidden axes shows no text
+    assert min_text_px(fig) == pytest.approx(6.5 * SAVE_DPI / 72)
+    png = save_figure(fig, tmp_path / "f.png")
+    width, height, texts = report_html.png_info(png.read_bytes())
+    assert (width, height) == (600 * SAVE_DPI // 100, 300 * SAVE_DPI // 100)
+    assert float(texts[MIN_TEXT_KEY]) == pytest.approx(6.5 * SAVE_DPI / 72, abs=0.01)
+    img = Page(report_html.figure_html(png, "a caption")).images()[0]
+    legible = math.ceil(report_html.LEGIBLE_PX / float(texts[MIN_TEXT_KEY]) * width)
+    assert img["data-min-text-px"] == texts[MIN_TEXT_KEY] and img["style"] == f"--legible: {legible}px"
+    assert 0 < legible <= width
+
+
+def test_each_figure_links_to_itself_full_size_with_its_caption(tmp_path):
+    files = [_png(tmp_path / "a.png", 200, 100), _png(tmp_path / "b.png", 120, 80)]
+    html = reproduce_report(_summary(), figures=files, captions={"a": "What panel a shows, in words."})
+    page = Page(html)
+    figures = [a["id"] for t, a in page.tags if t == "figure"]
+    enlarge = [a["href"] for t, a in page.tags if t == "a" and a.get("class") == "enlarge"]
+    assert figures == ["fig-a", "fig-b"] and enlarge == ["#fig-a", "#fig-b"]
+    assert [a["href"] for t, a in page.tags if t == "a" and a.get("class") == "close"] == ["#figures-section"] * 2
+    # the enlarge link holds the image; the style sheet shows a :target figure fixed, at the image's own size
+    assert re.search(r'<a class="enlarge" href="#fig-a"[^>]*><img [^>]*data-file="a.png"', html)
+    assert "figure:target" in report_html.CSS and "@media print" in report_html.CSS
+    captions = re.findall(r"<figcaption>(.*?)</figcaption>", html, re.S)
+    assert captions[0] == "What panel a shows, in words." and captions[1] == "b.png"  # no caption given: its name
+
+
+def test_static_figures_have_captions_that_describe(tmp_path):
+    from auvtrack.plots.paper import STATIC_FIGURES
+
+    html = reproduce_report(_summary(), figures=[_png(tmp_path / "depth.png", 100, 80)],
+                            captions={"depth": "Depth steps (Section 5.2)."})  # fmt: skip
+    assert re.findall(r"<figcaption>(.*?)</figcaption>", html) == [
+        "Depth steps (Section 5.2): every controller&#39;s depth (down) against the reference steps, the pitch and "
+        "the depth error over time."
+    ]
+
+    for stem in (*STATIC_FIGURES, "pareto"):
+        caption = report_html.FIGURE_CAPTIONS[stem]
+        assert len(caption) > 60 and stem not in caption and ".png" not in caption
+    worst = report_html.campaign_captions(["d/distributions.png", "d/worst_FLC_run12.png"], ["rms_e_speed"])
+    assert "rms_e_speed" in worst["distributions"] and "Run 12" in worst["worst_FLC_run12"]
+    assert "FLC" in worst["worst_FLC_run12"] and "sensitivity" in report_html.SENSITIVITY_CAPTIONS
+
+
 def test_no_figures_says_so():
     assert "Figures were not drawn (--no-figures)." in "".join(Page(reproduce_report(_summary())).text)
 
@@ -271,6 +329,10 @@ def test_command_report_matches_its_json_and_embeds_its_figures(reports, name):
     assert figures and sorted(i["data-file"] for i in page.images()) == [p.name for p in figures]
     for img in page.images():
         assert base64.b64decode(img["src"].split(",", 1)[1]) == (fig_dir / img["data-file"]).read_bytes()
+        assert float(img["data-min-text-px"]) > 0  # every figure a command writes records its smallest text
+    for caption, img in zip(re.findall(r"<figcaption>(.*?)</figcaption>", html_file.read_text(), re.S),
+                            page.images(), strict=True):  # fmt: skip
+        assert len(caption) > 40 and img["data-file"] not in caption, caption  # says what it shows, not its name
     assert not list(html_file.parent.glob(".report.html.*"))  # no temporary file left behind
     text = "".join(page.text)
     if name == "reproduce":  # the hashes, the command and the resolved scenario that made the runs

@@ -11,9 +11,19 @@ from markupsafe import Markup
 from auvtrack.report_html.cells import command_row, hash_span, json_text, number, text
 from auvtrack.report_html.render import figures_section, page, render, table
 
-__all__ = ["FIGURE_CAPTIONS", "reproduce_report"]
+__all__ = ["FIGURE_CAPTIONS", "PANELS", "reproduce_report"]
 
 _UNITS = {"speed": "m/s", "heading": "rad"}
+
+# what an experiment's figure shows, by the experiment's metric (after the scenario's description the caller gives)
+PANELS = {
+    "speed": "every controller's surge speed against the reference steps, the speed error and the thrust over time",
+    "depth": "every controller's depth (down) against the reference steps, the pitch and the depth error over time",
+    "cross_track": "every controller's path in the horizontal plane against the reference and the cross-track error",
+    "position": "every controller's path in the horizontal plane against the reference and the tracking error",
+    "heading": "every controller's track and heading against the reference over time",
+}
+_PANELS_3D = "every controller's 3-D trajectory (depth down), y against x, depth against time and the tracking error"
 
 # captions of the reproduce figures that belong to no single experiment (file stem -> caption)
 FIGURE_CAPTIONS = {
@@ -195,7 +205,7 @@ def reproduce_report(
             "Figures",
             figures_section(
                 [Path(p) for p in figures],
-                {**FIGURE_CAPTIONS, **(captions or {})},
+                {**FIGURE_CAPTIONS, **_experiment_captions(exps, captions or {})},
                 "Figures were not drawn (--no-figures).",
             ),
         ),
@@ -206,3 +216,16 @@ def reproduce_report(
         "<code>auvtrack reproduce</code>: our numbers beside the paper's, with intervals and verdicts.</p>"
     )
     return page("auvtrack reproduce", prov, sections, intro)
+
+
+def _experiment_captions(experiments: Sequence[Mapping[str, Any]], given: Mapping[str, str]) -> dict[str, str]:
+    """Captions of the experiments' figures: the caller's (the scenario's description) and what the panels show.
+
+    ``given`` maps a file stem to the caller's caption; each experiment's is extended by :data:`PANELS` of its metric.
+    """
+    out = dict(given)
+    for e in experiments:
+        name = e["name"]
+        panels = PANELS.get(e.get("metric", ""), _PANELS_3D)
+        out[name] = f"{given[name].rstrip('. ')}: {panels}." if given.get(name) else f"{name}: {panels}."
+    return out
