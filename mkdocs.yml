@@ -11,6 +11,9 @@ theme:
     - navigation.sections
     - navigation.top
     - content.code.copy
+    - toc.integrate  # the page's contents in the left sidebar: the room of the right one goes to code (extra.css)
+extra_css:
+  - stylesheets/extra.css
 nav:
   - Home: index.md
   - Tutorials:

@@ -21,11 +21,15 @@ So a tutorial states nothing that the test suite does not check, and stays cheap
 
 from __future__ import annotations
 
+import atexit
+import functools
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
+import tempfile
 import textwrap
 from dataclasses import dataclass
 from pathlib import Path
@@ -244,14 +248,22 @@ def test_the_api_reference_covers_every_public_module():
     assert not documented - _public_modules(), "a reference page names a module that does not exist"
 
 
-def test_the_site_builds_strictly_with_the_api_reference_and_the_figures(tmp_path):
-    site = tmp_path / "site"
+@functools.cache
+def built_site() -> tuple[subprocess.CompletedProcess, Path]:
+    """``mkdocs build --strict`` of the site, once per test process (tests/test_docs_render.py reads it too)."""
+    site = Path(tempfile.mkdtemp(prefix="auvtrack-site-"))
+    atexit.register(shutil.rmtree, site, ignore_errors=True)
     env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}  # mkdocs-material's banner about MkDocs 2.0, not a warning
     proc = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site), "--config-file",
          str(ROOT / "mkdocs.yml")],
         capture_output=True, text=True, cwd=ROOT, env=env, timeout=300,
     )  # fmt: skip
+    return proc, site
+
+
+def test_the_site_builds_strictly_with_the_api_reference_and_the_figures():
+    proc, site = built_site()
     assert proc.returncode == 0, proc.stderr[-5000:]
     assert "WARNING" not in proc.stderr, proc.stderr[-5000:]
     simulate = (site / "reference" / "simulate" / "index.html").read_text()

@@ -92,12 +92,14 @@ class SphinxRoles(griffe.Extension):
     ----------
     package : str
         The package whose objects are rendered by the site; references into it are checked, others are external.
+    docs : str or Path, optional
+        The docs directory whose ``reference/*.md`` pages say what is rendered (default: this file's ``docs/``).
     """
 
-    def __init__(self, package: str = "auvtrack") -> None:
+    def __init__(self, package: str = "auvtrack", docs: str | Path | None = None) -> None:
         super().__init__()
         self.package = package
-        self.directives = reference_directives()
+        self.directives = reference_directives(Path(docs) if docs else DOCS)
         self.counts = {"linked": 0, "external": 0, "not rendered": 0, "unresolved": 0}
 
     # --- the hook -------------------------------------------------------------------------------------------------
@@ -213,12 +215,14 @@ class DocumentOnce(griffe.Extension):
     ----------
     package : str
         The package whose modules' re-exports are examined.
+    docs : str or Path, optional
+        The docs directory whose ``reference/*.md`` pages say what is rendered (default: this file's ``docs/``).
     """
 
-    def __init__(self, package: str = "auvtrack") -> None:
+    def __init__(self, package: str = "auvtrack", docs: str | Path | None = None) -> None:
         super().__init__()
         self.package = package
-        self.directives = reference_directives()
+        self.directives = reference_directives(Path(docs) if docs else DOCS)
 
     def on_package(self, *, pkg: griffe.Module, loader: griffe.GriffeLoader, **kwargs: Any) -> None:
         if pkg.name != self.package:
