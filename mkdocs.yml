@@ -27,6 +27,13 @@ nav:
       - Export a controller to C: tutorials/export-c.md
       - Co-simulate the controller as an FMU: tutorials/fmu.md
       - Train a policy in the Gymnasium env: tutorials/gym.md
+  - Results and guides:
+      - "The paper's experiments in depth": results.md
+      - "REMUS 100, currents, guidance, sensors": vehicles-and-guidance.md
+      - Monte Carlo campaigns: campaigns.md
+      - "Using auvtrack: commands, files, limits": usage.md
+      - Performance: performance.md
+      - Development: development.md
   - Reference:
       - reference/index.md
       - Simulate and results: reference/simulate.md

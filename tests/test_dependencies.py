@@ -22,10 +22,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-# subpackage of auvtrack -> the extra its docstring tells users to install
-SUBPACKAGE_EXTRAS = {"auvtrack.gym": "rl"}
-# the trees checked beside the package, and the extra each may use on top of the core dependencies
-TREES = {"tests": "test", "benchmarks": "test", "examples": "sb3"}
+# subpackage of auvtrack -> the extra its docstring tells users to install (the longest prefix wins)
+SUBPACKAGE_EXTRAS = {"auvtrack.gym": "rl", "auvtrack.gym.sb3": "sb3", "auvtrack.fmi": "fmi"}
+# the trees checked beside the package, and the extra each may use on top of the core dependencies (None: any
+# extra, for the tests: a test of an optional extra skips where it is absent)
+TREES = {"tests": None, "benchmarks": "test", "examples": "sb3"}
 
 
 def _normalise(name: str) -> str:
@@ -98,9 +99,9 @@ def _missing(files: list[Path], allowed: set[str], local: set[str]) -> list[str]
 
 def _extra_of(path: Path) -> str | None:
     dotted = ".".join(path.relative_to(ROOT / "src").with_suffix("").parts)
-    for prefix, extra in SUBPACKAGE_EXTRAS.items():
+    for prefix in sorted(SUBPACKAGE_EXTRAS, key=len, reverse=True):
         if dotted == prefix or dotted.startswith(prefix + "."):
-            return extra
+            return SUBPACKAGE_EXTRAS[prefix]
     return None
 
 
@@ -118,7 +119,8 @@ def test_every_import_of_the_package_is_declared():
 def test_every_import_of_the_tests_benchmarks_and_examples_is_declared(tree, extra):
     files = sorted((ROOT / tree).rglob("*.py"))
     local = {p.stem for p in (ROOT / tree).glob("*.py")} | {p.name for p in ROOT.iterdir() if p.is_dir()}
-    problems = _missing(files, declared(extra), local)
+    allowed = declared(extra) if extra else set().union(*(declared(e) for e in PYPROJECT["optional-dependencies"]))
+    problems = _missing(files, allowed, local)
     assert not problems, "undeclared third-party imports (add them to pyproject.toml):\n" + "\n".join(problems)
 
 
@@ -157,7 +159,10 @@ def test_ci_runs_the_readme_test_command_in_a_fresh_virtual_environment():
     """``.ci/run`` creates its venv in a new temporary folder and then runs the README's install and test command."""
     script = (ROOT / ".ci" / "run").read_text()
     assert 'venv="$work/venv"' in script and 'work="$(mktemp -d)"' in script and 'python3 -m venv "$venv"' in script
-    _, install_test = _quickstart()
+    install_run, install_test = _quickstart()
     install, test = install_test.removeprefix("python3 -m venv .venv && ").split(" && ")
     ci_lines = [line.replace("-q -e", "-e") for line in script.splitlines() if line.startswith('"$venv/bin/')]
-    assert [line.replace('"$venv/bin/', ".venv/bin/").replace('"', "", 1) for line in ci_lines] == [install, test]
+    ci_lines = [line.replace('"$venv/bin/', ".venv/bin/").replace('"', "", 1) for line in ci_lines]
+    assert ci_lines[:2] == [install, test]
+    # and the first command's run, in the same environment (its install `-e .` is inside `-e ".[test]"`)
+    assert ci_lines[2].startswith(install_run.split(" && ")[-1] + " ")

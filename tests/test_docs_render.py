@@ -161,19 +161,18 @@ def test_the_home_page_lists_every_tutorial():
 
 def _cli_commands() -> list[str]:
     """Every command path of the ``auvtrack`` typer app (``campaign``, and ``a b`` for a sub-command of a group)."""
-    import click
     import typer.main
 
     from auvtrack.cli import app
 
     out = []
 
-    def walk(group: click.Group, prefix: str) -> None:
+    def walk(group, prefix: str) -> None:
         for name, command in group.commands.items():
             if command.hidden:
                 continue
             out.append(prefix + name)
-            if isinstance(command, click.Group):
+            if hasattr(command, "commands"):  # a group (typer's own click, vendored or not)
                 walk(command, prefix + name + " ")
 
     walk(typer.main.get_command(app), "")

@@ -30,7 +30,7 @@ def test_module_imports_first(module):
 LAYERS = {
     # 0: leaves every layer may use
     "_version": 0, "errors": 0, "io": 0, "config": 0, "stats": 0, "integrals": 0, "figures": 0, "layout": 0,
-    "report_html": 0,
+    "report_html": 0, "compile_notice": 0, "verbosity": 0,
     # 1: the vehicle, fuzzy inference, guidance laws and references, disturbances (each with its config)
     "model": 1, "fuzzy": 1, "guidance": 1, "disturbance": 1,
     # 2: controller specs and laws, certificates and the gate; sensors and the navigation filter
@@ -39,12 +39,13 @@ LAYERS = {
     "sim": 3, "metrics": 3,
     # 4: scenario files, campaigns, experiments and what compares or tunes over them
     "scenarios": 4, "campaign": 4, "experiments": 4, "comparison": 4, "sensitivity": 4, "tuning": 4, "export": 4,
+    "fmi": 4,
     # the Gymnasium environment: a scenario with a policy in some of its loops
     "gym": 4,
     # 5: figures
     "plots": 5,
     # 6: the command line and the top-level API (auvtrack.simulate)
-    "cli": 6, "cli_campaign": 6, "api": 6, "": 6,
+    "cli": 6, "cli_campaign": 6, "cli_fmu": 6, "api": 6, "": 6,
 }  # fmt: skip
 
 # Run-time imports of a higher layer that are allowed, each with its reason: (module, imported module) -> why.

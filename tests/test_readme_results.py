@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvtrack.experiments import run_experiment
+from auvtrack.experiments import run_experiment, verdict_markdown
+from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 NAMES = {"speed": "speed", "depth": "depth", "horizontal": "horizontal", "comprehensive": "comprehensive",
@@ -18,10 +19,8 @@ def _number(cell: str) -> float | None:
 
 
 def _rows():
-    text = README.read_text()
-    table = text.split("<!-- RESULTS-TABLE -->")[1].split("<!-- /RESULTS-TABLE -->")[0]
     rows, experiment = [], None
-    for line in table.strip().splitlines()[2:]:
+    for line in _block("RESULTS-TABLE").splitlines()[2:]:
         cells = [c.strip() for c in line.strip("|").split("|")]
         if cells[0]:
             experiment = NAMES[re.sub(r" \(.*$", "", cells[0])]
@@ -30,10 +29,20 @@ def _rows():
     return rows
 
 
-@pytest.mark.parametrize("experiment", sorted(set(NAMES.values())))
-def test_readme_table_matches_a_fresh_run(experiment):
+def _block(marker: str) -> str:
+    return README.read_text().split(f"<!-- {marker} -->")[1].split(f"<!-- /{marker} -->")[0].strip()
+
+
+def test_readme_tables_match_a_fresh_run():
+    """Both tables at once: the six experiments run once (the same seeded draws as `auvtrack reproduce`)."""
+    outcomes = {name: run_experiment(f"paper/{name}") for name in PAPER_EXPERIMENTS}
+    for experiment, outcome in outcomes.items():
+        _check_results_rows(experiment, outcome)
+    assert _block("VERDICTS-TABLE") == verdict_markdown(list(outcomes.values()))
+
+
+def _check_results_rows(experiment, outcome):
     rows = [r for r in _rows() if r[0] == experiment]
-    outcome = run_experiment(f"paper/{experiment}")  # the same draws (seeded) as `auvtrack reproduce`
     assert [r[1] for r in rows] == list(outcome.table)
     for _, controller, rmse, interval, nrmse, paper in rows:
         measured = outcome.table[controller]

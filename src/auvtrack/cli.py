@@ -796,12 +796,11 @@ def sensitivity(
 
 
 def _click_exceptions():
-    """typer's click exception classes (typer >= 0.2x vendors click as ``typer._click``; older typer uses click)."""
-    try:
-        from typer._click import exceptions
-    except ImportError:  # pragma: no cover - typer that depends on click
-        from click import exceptions
-    return exceptions
+    """The module of typer's click exception classes, whichever click typer runs on (its own copy or click).
+
+    Found through the public ``typer.BadParameter``, so that no private module is named here.
+    """
+    return sys.modules[typer.BadParameter.__module__]
 
 
 def _option_value(opts: list[str], argv: list[str]) -> str | None:

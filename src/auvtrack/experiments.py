@@ -281,3 +281,43 @@ def summary_json(outcomes: list[ExperimentOutcome]) -> dict[str, Any]:
         "config": config_summary([o.scenario for o in outcomes], n_draws, seed),
         "experiments": [experiment_summary(o) for o in outcomes],
     }
+
+
+UNITS = {"speed": "m/s", "heading": "rad"}  # of a tracked error; every other metric is in metres
+
+
+def verdict_markdown(outcomes: list[ExperimentOutcome]) -> str:
+    """The pairwise verdicts of the paper's experiments as the README's markdown table.
+
+    One row per experiment, one column per pair: PID vs FAPID, PID vs the third family (FLC, or DFFL under
+    waves), that family vs FAPID, and the paper's printed gains vs the retuned PID. Each cell is the verdict over
+    the seeded draws with the mean paired difference (A - B) and its size relative to the pair's mean RMSE.
+
+    Parameters
+    ----------
+    outcomes : list of ExperimentOutcome
+        Experiments run with draws (:func:`run_experiment` with ``n_draws >= 2``).
+
+    Returns
+    -------
+    str
+        The table, without a trailing newline.
+    """
+    lines = [
+        "| experiment | PID vs FAPID | PID vs FLC (DFFL) | FLC (DFFL) vs FAPID | PIDpaper vs PID |",
+        "|---|---|---|---|---|",
+    ]
+    for o in outcomes:
+        if o.draws is None:
+            raise ValueError(f"{o.scenario.name} was run without draws: no verdicts")
+        third = next(c for c in o.draws.values if c not in ("PIDpaper", "PID", "FAPID"))
+        unit = UNITS.get(o.scenario.metric, "m")
+        by_pair = {frozenset((p.a, p.b)): p for p in o.draws.pairs}
+        cells = []
+        for a, b in (("PID", "FAPID"), ("PID", third), (third, "FAPID"), ("PIDpaper", "PID")):
+            p = by_pair[frozenset((a, b))]
+            diff = p.mean_difference if p.a == a else -p.mean_difference
+            mean = 0.5 * (o.draws.intervals[a][0] + o.draws.intervals[b][0])
+            cells.append(f"{p.verdict} ({diff:+.2g} {unit}, {100 * abs(diff) / mean:.1f} %)")
+        lines.append(f"| {o.scenario.name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)

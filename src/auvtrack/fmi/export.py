@@ -105,7 +105,7 @@ def measurement_sources(export: CExport) -> dict[str, str]:
 
 
 def _tool() -> str:
-    from auvtrack import __version__
+    from auvtrack._version import __version__
 
     return f"auvtrack {__version__} export-fmu"
 
