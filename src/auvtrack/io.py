@@ -235,8 +235,9 @@ def _check_name_lengths(path: Path, field: str) -> None:
 def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     """Check, before anything is written, that directory ``path`` exists or can be created.
 
-    A file in its place or in place of one of its parents is a :class:`ConfigError` on ``field``; a parent that
-    cannot be written is a :class:`PermissionError` (an operating-system error: exit code 1 from the CLI).
+    A file in its place or in place of one of its parents, a name longer than the file system allows, or a
+    nearest existing directory this process cannot write is a :class:`ConfigError` on ``field`` (the user's
+    argument: exit code 2 from the CLI, naming the option).
 
     Parameters
     ----------
@@ -258,7 +259,7 @@ def check_output_dir(path: str | Path, field: str = "--out") -> Path:
     if not base.is_dir():
         raise ConfigError(field, str(path), f"cannot be created: {str(base)!r} is a file, not a directory")
     if not os.access(base, os.W_OK | os.X_OK):
-        raise PermissionError(13, "Permission denied (cannot write)", str(base))
+        raise ConfigError(field, str(path), f"cannot be written ({str(base)!r} is not writable)")
     return path
 
 
@@ -295,5 +296,5 @@ def check_output_file(path: str | Path, field: str) -> Path:
         raise ConfigError(field, str(path), f"cannot be created: {str(base)!r} is a file, not a directory")
     check_output_dir(path.parent, field)
     if path.exists() and not os.access(path, os.W_OK):
-        raise PermissionError(13, "Permission denied (cannot write)", str(path))
+        raise ConfigError(field, str(path), "cannot be written (the file is not writable)")
     return path

@@ -18,6 +18,7 @@ from typing import Any
 from auvtrack.errors import ConfigError
 from auvtrack.export.c99 import CExport, build_export, check_export_memory, check_prefix, default_prefix
 from auvtrack.export.library import CFLAGS, write_sources
+from auvtrack.io import check_output_dir
 
 __all__ = ["MARKER", "export_to_dir", "format_footprint", "readme_text", "write_export"]
 
@@ -34,13 +35,7 @@ def _check_out(out: Path) -> None:
             previous = False
         if not previous:
             raise ConfigError("--out", str(out), "exists and is not an export-c directory: choose a new or empty one")
-    base = out.parent
-    while not base.exists() and base != base.parent:
-        base = base.parent
-    if not base.is_dir():
-        raise ConfigError("--out", str(out), f"cannot be created: {str(base)!r} is not a directory")
-    if not os.access(base, os.W_OK | os.X_OK):
-        raise ConfigError("--out", str(out), f"cannot be written ({str(base)!r} is not writable)")
+    check_output_dir(out, "--out")
 
 
 def write_export(export: CExport, scenario: Any, out: str | Path) -> dict[str, Any]:

@@ -9,7 +9,6 @@ user gives is checked before any work: the output directory, the prefix, the con
 from __future__ import annotations
 
 import hashlib
-import os
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,13 +16,13 @@ from pathlib import Path
 
 import jinja2
 
-from auvtrack.errors import ConfigError
 from auvtrack.export.c99 import CExport, check_prefix, default_prefix
 from auvtrack.fmi.build import build_fmu, fmi2_headers, platform_folder
 from auvtrack.fmi.controller_unit import controller_glue, controller_variables
 from auvtrack.fmi.model_description import model_description
 from auvtrack.fmi.variables import Variable
 from auvtrack.fmi.vehicle_unit import check_vehicle_scenario, vehicle_glue, vehicle_variables
+from auvtrack.io import check_output_dir
 
 __all__ = ["FMUExport", "export_fmu", "measurement_sources"]
 
@@ -68,18 +67,6 @@ class FMUExport:
     sample_time: float
     controller_variables: tuple[Variable, ...]
     vehicle_variables: tuple[Variable, ...]
-
-
-def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", str(out), "not a directory")
-    base = out
-    while not base.exists() and base != base.parent:
-        base = base.parent
-    if not base.is_dir():
-        raise ConfigError("--out", str(out), f"cannot be created: {str(base)!r} is not a directory")
-    if not os.access(base, os.W_OK | os.X_OK):
-        raise ConfigError("--out", str(out), f"cannot be written ({str(base)!r} is not writable)")
 
 
 def _guid(*texts: str) -> str:
@@ -158,7 +145,7 @@ def export_fmu(
     from auvtrack.sim.runner import pack_runs
 
     out = Path(out)
-    _check_out(out)
+    check_output_dir(out, "--out")
     platform_folder()
     if prefix is not None:
         check_prefix(prefix, (out,))
