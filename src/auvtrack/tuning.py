@@ -245,7 +245,11 @@ class TuningCase:
 
 
 def tuning_case(
-    loop: str, n_draws: int = N_TUNE_DRAWS, seed: int = TUNE_SEED, suite: TuningSuite = PAPER_SUITE
+    loop: str,
+    n_draws: int = N_TUNE_DRAWS,
+    seed: int = TUNE_SEED,
+    suite: TuningSuite = PAPER_SUITE,
+    overrides: dict[str, Any] | None = None,
 ) -> TuningCase:
     """Build the tuning case of ``loop`` (see module doc).
 
@@ -259,16 +263,50 @@ def tuning_case(
         Seed of the draws.
     suite : TuningSuite
         The vehicle's cases and baseline (default: the paper's).
+    overrides : dict, optional
+        Dotted assignments applied to the case's scenario (e.g. ``{"simulation.duration": 60.0}`` [s] for a short
+        case in tests and measurements); the protocol's cases have none.
     """
-    # every active loop of the case takes the paper's printed gains (the pitch loop: the paper's per-degree inner
-    # loop); none falls back to the library's tuned PID, so the tuning never depends on its own previous output
-    active = load_scenario(suite.cases[loop]).loops
-    scenario = load_scenario(suite.cases[loop], {"compared_loops": [lp for lp in active if lp != "pitch"]})
-    draws = tuple(draw_scenarios(scenario, n_draws, seed))
+    scenario, draws = case_draws(loop, n_draws, seed, suite, overrides)
     runs = tuple(scenario_runs(sc, [suite.baseline], check_stability=False)[0] for sc in draws)
     case = TuningCase(loop, scenario, draws, runs, np.ones(n_draws))
     rmse, _ = _costs_of(case, [runs[0].autopilot])
     return replace(case, reference_rmse=rmse[0])
+
+
+def case_draws(
+    loop: str,
+    n_draws: int = N_TUNE_DRAWS,
+    seed: int = TUNE_SEED,
+    suite: TuningSuite = PAPER_SUITE,
+    overrides: dict[str, Any] | None = None,
+) -> tuple[Scenario, tuple[Scenario, ...]]:
+    """The scenario of ``loop``'s tuning case and its seeded draws, without simulating (see :func:`tuning_case`).
+
+    Parameters
+    ----------
+    loop : {"speed", "depth", "heading"}
+        The tuned loop.
+    n_draws : int
+        Number of seeded draws of the case's scenario.
+    seed : int
+        Seed of the draws.
+    suite : TuningSuite
+        The vehicle's cases (default: the paper's).
+    overrides : dict, optional
+        Dotted assignments applied to the case's scenario.
+
+    Returns
+    -------
+    tuple
+        (scenario, draws): the case's scenario and its ``n_draws`` drawn scenarios.
+    """
+    # every active loop of the case takes the paper's printed gains (the pitch loop: the paper's per-degree inner
+    # loop); none falls back to the library's tuned PID, so the tuning never depends on its own previous output
+    active = load_scenario(suite.cases[loop]).loops
+    compared = {"compared_loops": [lp for lp in active if lp != "pitch"], **(overrides or {})}
+    scenario = load_scenario(suite.cases[loop], compared)
+    return scenario, tuple(draw_scenarios(scenario, n_draws, seed))
 
 
 def _costs_of(case: TuningCase, autopilots: Sequence[Autopilot]) -> tuple[np.ndarray, np.ndarray]:
@@ -338,6 +376,7 @@ class TuneResult:
     baseline_cost: float  # the paper PID's cost on the same case
     evaluations: int  # admissible candidates simulated
     rejected: int  # proposals refused by the gate
+    proposals: int = 0  # proposals CMA-ES made (admissible ones beyond the budget in the last generation included)
 
 
 def tune_loop(
@@ -407,7 +446,7 @@ def tune_loop(
     if best_spec is None:
         raise RuntimeError(f"no admissible {family} candidate on the {loop} loop in {n_prop} proposals")
     _, baseline = _costs_of(case, [paper])
-    return TuneResult(family, loop, best_spec, best_cost, float(baseline.mean()), n_eval, n_rejected)
+    return TuneResult(family, loop, best_spec, best_cost, float(baseline.mean()), n_eval, n_rejected, n_prop)
 
 
 def tune_all(

@@ -1,0 +1,513 @@
+"""Replicated tuning: every stage of the protocol tuned R times with independent CMA-ES seeds, resumably.
+
+A tuning is an experiment with a seed: the shipped values are one draw of the optimiser's luck. Here every
+*stage* (one family on one loop, :func:`auvtrack.tuning.tune_loop`) is tuned ``R`` times with the same case, cost,
+gate and budget (``budget`` admissible candidates), and the spread of the replicates' costs answers, per stage,
+whether the budget has converged: do the replicates agree within the practical margin
+(:data:`auvtrack.comparison.RELEVANCE`, 1 %)?
+
+**Seeds.** Replicate ``k`` of stage (vehicle suite, family, loop) seeds CMA-ES with :func:`replicate_seed`:
+replicate 0 uses ``TUNE_SEED`` itself, the seed of every shipped stage, so replicate 0 *is* the shipped protocol
+(same values at the same budget); replicate ``k >= 1`` uses the first 32-bit word of
+``numpy.random.SeedSequence([TUNE_SEED, k, h(suite), h(family), h(loop)])``, ``h`` the first four bytes
+(little-endian) of the SHA-256 of the name: independent across replicates and stages, stable across processes and
+machines (Python's ``hash`` is not). The case's draws are the protocol's (seed ``TUNE_SEED``) in every replicate:
+only the optimiser's seed changes.
+
+**Order.** Within replicate ``k`` the protocol's order holds: PID first on every loop; FLC and FAPID on a loop are
+tuned with the case's other loops at replicate ``k``'s tuned PID, and FAPID's K0 is replicate ``k``'s PID of that
+loop. Stages that do not depend on each other (different replicates, PID of different loops, ...) run in parallel
+on a Dask client when one is given, else one after another in this process.
+
+**The stage directory** (one JSON file per finished stage, written atomically by this process, so a cluster needs
+no shared file system)::
+
+    DIR/PID_heading_r00.json   family, loop, replicate, seed, params (the spec), cost, baseline cost,
+                               proposals, admissible and refused counts, seconds, depends_on, settings
+
+``settings`` are the protocol's constants, the budget, the vehicle and a hash of each loop's case (its drawn
+scenarios); ``depends_on`` holds a hash of the PID spec each dependent stage was tuned with. A rerun into the same
+directory reuses every stage file whose settings match and computes only the missing ones (resume after an
+interruption; raising R adds replicates); a file written with other settings is refused, naming the field, before
+any work. Infinite gain bounds are written as ``Infinity`` (Python's JSON).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvtrack import tuning
+from auvtrack.comparison import RELEVANCE
+from auvtrack.errors import ConfigError
+
+REPLICATES = 5  # the issue's R >= 5
+SCHEMA = 1  # version of the stage files' layout
+LOOPS = ("speed", "depth", "heading")
+
+
+def _name_hash(name: str) -> int:
+    """A stable 32-bit hash of a name (the first four bytes of its SHA-256, little-endian)."""
+    return int.from_bytes(hashlib.sha256(name.encode()).digest()[:4], "little")
+
+
+def replicate_seed(vehicle: str, family: str, loop: str, replicate: int) -> int:
+    """CMA-ES seed of replicate ``replicate`` of a stage (see module doc): ``TUNE_SEED`` for replicate 0.
+
+    Parameters
+    ----------
+    vehicle : str
+        Name of the tuning suite (a key of :data:`auvtrack.tuning.SUITES`).
+    family : str
+        The tuned family.
+    loop : str
+        The tuned loop.
+    replicate : int
+        Replicate index (>= 0).
+
+    Returns
+    -------
+    int
+        The seed, in [1, 2**32) (cma reads seed 0 as "from the clock").
+    """
+    if replicate == 0:
+        return tuning.TUNE_SEED
+    entropy = [tuning.TUNE_SEED, replicate, _name_hash(vehicle), _name_hash(family), _name_hash(loop)]
+    seed = int(np.random.SeedSequence(entropy).generate_state(1, dtype=np.uint32)[0])
+    return seed or 1
+
+
+@dataclass(frozen=True, order=True)
+class Stage:
+    """One stage: a family tuned on a loop, in one replicate."""
+
+    replicate: int
+    family: str
+    loop: str
+
+    @property
+    def filename(self) -> str:
+        """Name of the stage's file in the stage directory."""
+        return f"{self.family}_{self.loop}_r{self.replicate:02d}.json"
+
+    def label(self) -> str:
+        """Human-readable name, e.g. ``FLC heading #2``."""
+        return f"{self.family} {self.loop} #{self.replicate}"
+
+
+def protocol_settings(vehicle: str, budget: int, case_hashes: dict[str, str]) -> dict[str, Any]:
+    """The settings a stage file must share with a rerun to be reused (see module doc).
+
+    Parameters
+    ----------
+    vehicle : str
+        Name of the tuning suite.
+    budget : int
+        Admissible candidates per stage.
+    case_hashes : dict
+        Hash of each loop's tuning case (:func:`case_hash`).
+    """
+    return {
+        "schema": SCHEMA, "vehicle": vehicle, "budget": int(budget), "tune_seed": tuning.TUNE_SEED,
+        "n_tune_draws": tuning.N_TUNE_DRAWS, "max_proposals": tuning.MAX_PROPOSALS, "popsize": tuning.POPSIZE,
+        "effort_weight": tuning.EFFORT_WEIGHT, "saturation_cap": tuning.SATURATION_CAP,
+        "overshoot_cap": tuning.OVERSHOOT_CAP, "ms_max": tuning.MS_MAX, "pid_range": tuning.PID_RANGE,
+        "max_fraction": tuning.MAX_FRACTION, "gain_floor": tuning.GAIN_FLOOR,
+        **{f"case.{lp}": h for lp, h in sorted(case_hashes.items())},
+    }  # fmt: skip
+
+
+def case_hash(vehicle: str, loop: str, overrides: dict[str, Any] | None = None) -> str:
+    """SHA-256 (hex) of a loop's tuning case: its drawn scenarios, as JSON (no simulation).
+
+    Parameters
+    ----------
+    vehicle : str
+        Name of the tuning suite.
+    loop : str
+        The loop.
+    overrides : dict, optional
+        Dotted assignments applied to the case's scenario (:func:`auvtrack.tuning.tuning_case`).
+    """
+    return _case_info(vehicle, loop, overrides)[0]
+
+
+def _case_info(vehicle: str, loop: str, overrides: dict[str, Any] | None) -> tuple[str, tuple[str, ...]]:
+    """(hash, active loops) of a loop's tuning case, from its drawn scenarios (no simulation)."""
+    scenario, draws = tuning.case_draws(loop, tuning.N_TUNE_DRAWS, tuning.TUNE_SEED, tuning.SUITES[vehicle], overrides)
+    text = json.dumps([d.model_dump(mode="json") for d in draws], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest(), tuple(scenario.loops)
+
+
+def _spec_hash(params: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def spec_of(record: dict[str, Any]):
+    """The tuned loop spec of a stage record (its ``params``)."""
+    from pydantic import TypeAdapter
+
+    from auvtrack.control.spec import LoopSpec
+
+    return TypeAdapter(LoopSpec).validate_python(record["params"])
+
+
+@lru_cache(maxsize=16)
+def _case(vehicle: str, loop: str, overrides_json: str) -> tuning.TuningCase:
+    # one case per process and loop: a Dask worker builds it once, whatever the number of stages it runs
+    overrides = json.loads(overrides_json) or None
+    return tuning.tuning_case(loop, tuning.N_TUNE_DRAWS, tuning.TUNE_SEED, tuning.SUITES[vehicle], overrides)
+
+
+def run_stage(
+    vehicle: str,
+    stage: Stage,
+    budget: int,
+    others: dict[str, dict[str, Any]],
+    overrides_json: str = "{}",
+    progress: Callable[[int], None] | None = None,
+) -> dict[str, Any]:
+    """Tune one stage (a pure task: its record depends only on its arguments); the record without settings.
+
+    Parameters
+    ----------
+    vehicle : str
+        Name of the tuning suite.
+    stage : Stage
+        The stage.
+    budget : int
+        Admissible candidates.
+    others : dict
+        Records of the PID stages it depends on, by loop (the other loops' specs; FAPID: K0).
+    overrides_json : str
+        JSON of the dotted assignments applied to the case's scenario.
+    progress : callable, optional
+        Called with the admissible candidates simulated in each generation.
+    """
+    seed = replicate_seed(vehicle, stage.family, stage.loop, stage.replicate)
+    specs = {lp: spec_of(rec) for lp, rec in others.items()}
+    case = _case(vehicle, stage.loop, overrides_json)
+    t0 = time.perf_counter()  # the search alone: the case is built once per process
+    r = tuning.tune_loop(
+        stage.family, stage.loop, others=specs, n_admissible=budget, seed=seed, case=case, progress=progress,
+        suite=tuning.SUITES[vehicle],
+    )  # fmt: skip
+    return {
+        "family": stage.family, "loop": stage.loop, "replicate": stage.replicate, "seed": seed,
+        "params": r.spec.model_dump(), "cost": r.cost, "baseline_cost": r.baseline_cost, "proposals": r.proposals,
+        "admissible": r.evaluations, "rejected": r.rejected,
+        "depends_on": {lp: _spec_hash(rec["params"]) for lp, rec in sorted(others.items())},
+        "seconds": time.perf_counter() - t0,
+    }  # fmt: skip
+
+
+def _dependencies(stage: Stage, loops: Sequence[str], active: Sequence[str]) -> list[str]:
+    """The loops whose PID (same replicate) ``stage`` is tuned with: the case's other ``active`` loops (what
+    :func:`auvtrack.tuning.tune_loop` reads of ``others``); FAPID: its own loop too (K0)."""
+    if stage.family == "PID":
+        return []
+    return [lp for lp in loops if (lp in active and lp != stage.loop) or (lp == stage.loop and stage.family == "FAPID")]
+
+
+def plan_stages(families: Sequence[str], loops: Sequence[str], replicates: int) -> list[Stage]:
+    """Every stage of ``replicates`` replicates, in the protocol's order (PID first within each replicate).
+
+    Parameters
+    ----------
+    families : sequence of str
+        Families to tune; PID is always tuned (the others are tuned with it).
+    loops : sequence of str
+        Loops to tune.
+    replicates : int
+        Number of replicates.
+    """
+    fams = ["PID", *(f for f in tuning.FAMILIES if f in families and f != "PID")]
+    return [Stage(k, f, lp) for k in range(replicates) for f in fams for lp in loops]
+
+
+@dataclass(frozen=True)
+class ReplicatedTuning:
+    """Outcome of :func:`tune_replicates`: every stage record, and which were computed now or reused."""
+
+    out: Path
+    records: dict[Stage, dict[str, Any]]
+    computed: list[Stage]
+    reused: list[Stage]
+
+    def spread(self) -> list[StageSpread]:
+        """The spread of the replicates' costs of each (family, loop) (:func:`spread_report`)."""
+        return spread_report(self.records.values())
+
+
+def _read_stage(path: Path) -> dict[str, Any]:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(str(path), None, f"not a readable stage file ({exc}); delete it to recompute it") from None
+
+
+def _check_record(path: Path, record: dict[str, Any], settings: dict[str, Any], stage: Stage) -> None:
+    """Refuse a stage file tuned with other settings, naming the first field that differs."""
+    old = record.get("settings", {})
+    for field in sorted(set(settings) | set(old)):
+        if field.startswith("case.") and field.removeprefix("case.") != stage.loop:
+            continue  # a stage depends only on its own loop's case
+        if old.get(field) != settings.get(field):
+            raise ConfigError(
+                field, settings.get(field), f"the stage directory {path.parent} holds {path.name}, tuned with "
+                f"{field} = {old.get(field)!r}: use another --out, or delete the directory to retune",
+            )  # fmt: skip
+    got = (record.get("family"), record.get("loop"), record.get("replicate"))
+    if got != (stage.family, stage.loop, stage.replicate):
+        raise ConfigError(str(path), None, f"holds stage {got}, not {stage.label()}: delete it to recompute it")
+
+
+def _atomic_json(path: Path, record: dict[str, Any]) -> None:
+    from auvtrack.io import atomic_write_text
+
+    atomic_write_text(path, json.dumps(record, indent=1, sort_keys=True) + "\n")
+
+
+def tune_replicates(
+    out: str | Path,
+    *,
+    replicates: int = REPLICATES,
+    budget: int = tuning.N_ADMISSIBLE,
+    families: Sequence[str] = tuning.FAMILIES,
+    loops: Sequence[str] = LOOPS,
+    vehicle: str = "paper",
+    overrides: dict[str, Any] | None = None,
+    client: Any = None,
+    on_stage: Callable[[Stage | None, int, int], None] | None = None,
+    on_candidates: Callable[[int], None] | None = None,
+) -> ReplicatedTuning:
+    """Tune ``replicates`` replicates of every stage into the stage directory ``out`` (see module doc).
+
+    Parameters
+    ----------
+    out : path
+        The stage directory (created; finished stages there are reused, other settings refused).
+    replicates : int
+        Replicates per stage (>= 1); replicate 0 is the shipped protocol's seed.
+    budget : int
+        Admissible candidates per stage (>= 1; the protocol's is ``N_ADMISSIBLE``).
+    families : sequence of str
+        Families to tune (PID is always tuned: the others are tuned with it).
+    loops : sequence of str
+        Loops to tune.
+    vehicle : str
+        Tuning suite (``paper`` or ``remus100``).
+    overrides : dict, optional
+        Dotted assignments applied to every case's scenario (shortened cases in tests and measurements).
+    client : dask.distributed.Client, optional
+        Run the stages there (in parallel where they do not depend on each other); default: in this process.
+    on_stage : callable, optional
+        ``on_stage(stage, n_done, n_total)``: once with ``stage=None`` before any stage runs (``n_done`` = the
+        stages reused), then after each stage file is written.
+    on_candidates : callable, optional
+        Called with the admissible candidates of each generation (in-process runs only).
+
+    Returns
+    -------
+    ReplicatedTuning
+    """
+    if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 1:
+        raise ConfigError("--replicates", replicates, "must be an integer >= 1")
+    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
+        raise ConfigError("--budget", budget, "must be an integer >= 1 (admissible candidates per stage)")
+    if vehicle not in tuning.SUITES:
+        raise ConfigError("--vehicle", vehicle, f"must be one of {', '.join(tuning.SUITES)}")
+    for f in families:
+        if f not in tuning.FAMILIES:
+            raise ConfigError("--family", f, f"must be one of {', '.join(tuning.FAMILIES)}")
+    for lp in loops:
+        if lp not in tuning.SUITES[vehicle].cases:
+            raise ConfigError("loops", lp, f"must be among {', '.join(tuning.SUITES[vehicle].cases)}")
+    from auvtrack.io import check_output_dir
+
+    out = check_output_dir(Path(out), "--out")
+    info = {lp: _case_info(vehicle, lp, overrides) for lp in loops}
+    settings = protocol_settings(vehicle, budget, {lp: h for lp, (h, _) in info.items()})
+    stages = plan_stages(families, loops, replicates)
+    deps = {s: _dependencies(s, loops, info[s.loop][1]) for s in stages}
+    records: dict[Stage, dict[str, Any]] = {}
+    for s in stages:  # every check before any work
+        path = out / s.filename
+        if path.exists():
+            rec = _read_stage(path)
+            _check_record(path, rec, settings, s)
+            records[s] = rec
+    for s in stages:  # a dependent stage is reused only with the PID it was tuned with
+        if s in records and any(Stage(s.replicate, "PID", lp) not in records for lp in deps[s]):
+            del records[s]  # its PID is recomputed (the same, being seeded), then so is it
+        elif s in records:
+            want = {lp: _spec_hash(records[Stage(s.replicate, "PID", lp)]["params"]) for lp in deps[s]}
+            if records[s].get("depends_on") != want:
+                pids = ", ".join(Stage(s.replicate, "PID", lp).filename for lp in deps[s])
+                raise ConfigError("depends_on", None, f"{out / s.filename} was tuned with another PID than {pids}")
+    reused = [s for s in stages if s in records]
+    pending = [s for s in stages if s not in records]
+    out.mkdir(parents=True, exist_ok=True)
+    computed: list[Stage] = []
+    if on_stage is not None:
+        on_stage(None, len(reused), len(stages))
+
+    def done(stage: Stage, record: dict[str, Any]) -> None:
+        record = {**record, "settings": settings}
+        _atomic_json(out / stage.filename, record)
+        records[stage] = record
+        computed.append(stage)
+        if on_stage is not None:
+            on_stage(stage, len(reused) + len(computed), len(stages))
+
+    overrides_json = json.dumps(overrides or {}, sort_keys=True)
+    if client is None:
+        for s in pending:
+            others = {lp: records[Stage(s.replicate, "PID", lp)] for lp in deps[s]}
+            done(s, run_stage(vehicle, s, budget, others, overrides_json, on_candidates))
+    else:
+        _run_dask(client, vehicle, pending, deps, records, budget, overrides_json, settings, done)
+    return ReplicatedTuning(out, dict(sorted(records.items())), computed, reused)
+
+
+def _run_dask(client, vehicle, pending, deps, records, budget, overrides_json, settings, done) -> None:
+    """Submit every pending stage at once; a dependent stage's PID records are futures Dask resolves first."""
+    from dask.distributed import as_completed
+
+    tag = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:12]
+    futures: dict[Stage, Any] = {}
+    for s in pending:  # the protocol's order: every PID is submitted before the stages that need it
+        pids = [Stage(s.replicate, "PID", lp) for lp in deps[s]]
+        others = {p.loop: futures[p] if p in futures else records[p] for p in pids}
+        key = f"auvtrack-tune-{tag}-{s.family}-{s.loop}-r{s.replicate:02d}"
+        futures[s] = client.submit(run_stage, vehicle, s, budget, others, overrides_json, key=key, pure=True)
+    stage_of = {f.key: s for s, f in futures.items()}
+    try:
+        for fut in as_completed(list(futures.values())):
+            done(stage_of[fut.key], fut.result())
+    finally:
+        client.cancel([f for f in futures.values() if not f.done()])
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, dask_local: int | None = None) -> Iterator[Any]:
+    """A Dask client for ``scheduler`` (``tcp://HOST:PORT``) or a loopback cluster of ``dask_local`` workers.
+
+    Yields None (run in this process) when neither is given; closes what it opened.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of an existing dask.distributed scheduler.
+    dask_local : int, optional
+        Worker processes of a loopback LocalCluster (:func:`auvtrack.campaign.runner.local_cluster`).
+    """
+    if scheduler is not None and dask_local is not None:
+        raise ConfigError("--scheduler", scheduler, "give either --scheduler or --dask-local, not both")
+    if scheduler is None and dask_local is None:
+        yield None
+        return
+    from dask.distributed import Client
+
+    from auvtrack.campaign.runner import local_cluster
+
+    cluster = None
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except Exception as exc:  # any failure to connect is the address's
+            raise ConfigError("--scheduler", scheduler, f"cannot connect: {exc or type(exc).__name__}") from None
+    else:
+        cluster = local_cluster(int(dask_local))
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+@dataclass(frozen=True)
+class StageSpread:
+    """The replicates' costs of one (family, loop) and whether they agree within the practical margin."""
+
+    family: str
+    loop: str
+    costs: tuple[float, ...]  # by replicate [-]
+    seeds: tuple[int, ...]
+
+    @property
+    def min(self) -> float:
+        """Lowest cost [-]."""
+        return min(self.costs)
+
+    @property
+    def median(self) -> float:
+        """Median cost [-]."""
+        return float(np.median(self.costs))
+
+    @property
+    def max(self) -> float:
+        """Highest cost [-]."""
+        return max(self.costs)
+
+    @property
+    def spread(self) -> float:
+        """(max - min) / median [-]."""
+        return (self.max - self.min) / self.median if self.median > 0 else math.inf
+
+    @property
+    def agree(self) -> bool | None:
+        """Whether the replicates agree within ``RELEVANCE`` (None with one replicate: cannot tell)."""
+        return None if len(self.costs) < 2 else self.spread <= RELEVANCE
+
+
+def spread_report(records: Sequence[dict[str, Any]] | Any) -> list[StageSpread]:
+    """Per (family, loop), the replicates' costs, in the protocol's order.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Stage records (:attr:`ReplicatedTuning.records` values).
+    """
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["family"], r["loop"]), []).append(r)
+    order = {f: i for i, f in enumerate(tuning.FAMILIES)}
+    out = []
+    for (family, loop), rs in sorted(groups.items(), key=lambda kv: (order.get(kv[0][0], 9), LOOPS.index(kv[0][1]))):
+        rs = sorted(rs, key=lambda r: r["replicate"])
+        out.append(StageSpread(family, loop, tuple(r["cost"] for r in rs), tuple(r["seed"] for r in rs)))
+    return out
+
+
+def format_spread(spreads: Sequence[StageSpread]) -> str:
+    """A Markdown table of :func:`spread_report`: "do the replicates agree?" answered per stage.
+
+    Parameters
+    ----------
+    spreads : sequence of StageSpread
+        The report.
+    """
+    lines = [
+        f"| stage | replicates | min | median | max | (max - min) / median | agree within {RELEVANCE:.0%}? |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    answer = {True: "yes", False: "no", None: "one replicate: cannot tell"}
+    for s in spreads:
+        lines.append(
+            f"| {s.family} {s.loop} | {len(s.costs)} | {s.min:.4g} | {s.median:.4g} | {s.max:.4g} | "
+            f"{s.spread:.2%} | {answer[s.agree]} |"
+        )
+    return "\n".join(lines)
