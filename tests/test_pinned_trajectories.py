@@ -23,4 +23,7 @@ def test_shipped_run_reproduces_the_pinned_trajectory(case):
     spec = scenario_runs(sc, [case["controller"]], check_stability=False)[0]
     _, states, _, acc, _ = run_packed(pack_runs([spec]), sc.simulation, record=True)
     np.testing.assert_allclose(states[0][case["rows"]], np.array(case["states"]), rtol=1e-10, atol=1e-9)
-    np.testing.assert_allclose(acc[0], np.array(case["accumulators"]), rtol=1e-10, atol=1e-9)
+    # the pinned accumulators predate the late-window ones (auvtrack.failures), which were appended at the end of
+    # the layout: every accumulator that was pinned keeps its index, so the pinned prefix is compared
+    pinned = np.array(case["accumulators"])
+    np.testing.assert_allclose(acc[0][: pinned.size], pinned, rtol=1e-10, atol=1e-9)

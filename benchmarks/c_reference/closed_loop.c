@@ -216,6 +216,7 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
     double wave_t0 = d[D_PHASE_REF] != 0.0 ? -1.0 : 0.0;
     double prev_u = act[0], prev_q = plane_gain(a, s[5]) * act[1], prev_r = act[2];
     double prev_es = 0.0, prev_ed = 0.0, prev_ep = 0.0, prev_eh = 0.0;
+    int64_t late_from = n_steps - (int64_t)((double)n_steps * 0.25); /* the late window: kernel.LATE_FRACTION */
     for (int64_t k = 0; k < n_steps; k++) {
         double t = (double)k * ts;
         const double *r = ref + k * N_REF;
@@ -288,12 +289,19 @@ static int simulate_one(const double *x0, const double *p, const double *a, cons
         acc[A_POS_SSE] += pos2;
         acc[A_POS_MAX] = fmax_(acc[A_POS_MAX], sqrt(pos2));
         acc[A_LAT_SSE] += py * py;
+        double xt2 = 0.0;
         if ((int)g[G_PATH_KIND] != PATH_NONE) {
             double xt = s[1] - path_offset(g, s[0]);
-            acc[A_XT_SSE] += xt * xt;
-            acc[A_SSE_3D] += xt * xt + e_depth * e_depth;
+            xt2 = xt * xt;
+            acc[A_XT_SSE] += xt2;
+            acc[A_SSE_3D] += xt2 + e_depth * e_depth;
         }
         acc[A_STEPS] += 1.0;
+        if (k >= late_from) {
+            acc[A_LATE_STEPS] += 1.0;
+            acc[A_LATE_SSE_HEADING] += e_head * e_head;
+            acc[A_LATE_SSE_TRACK] += xt2 + e_depth * e_depth;
+        }
         if (n_rec > 0 && k % rec_every == 0 && k / rec_every < n_rec)
             for (i = 0; i < 10; i++) rec_s[(k / rec_every) * 10 + i] = s[i];
         /* integrate over the sample with the inputs held */

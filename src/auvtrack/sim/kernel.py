@@ -177,10 +177,19 @@ ACC = layout(
         ("xt_sse", "m^2", "sum of squared cross-track errors y - f(x)"),
         ("sse_3d", "m^2", "sum of (y - f(x))^2 + (z_ref - z)^2 (the paper's tracked 3-D error)"),
         ("tv", 3, "N, N m", "total variation sum |tau_k - tau_{k-1}| of the applied inputs"),
+        # the late window (the last LATE_FRACTION of the samples) for auvtrack.failures: a failure is what persists
+        # after the start transient, so these see only the end of the run; appended last, so every accumulator
+        # before them keeps its index
+        ("late_steps", "samples", "samples run in the late window"),
+        ("late_sse_heading", "rad^2", "sum of squared wrapped heading errors in the late window"),
+        ("late_sse_track", "m^2", "sum of (y - f(x))^2 + (z_ref - z)^2 in the late window (no path: depth only)"),
     ],
     "Per-run metric accumulators.",
 )
 N_ACC = size(ACC)
+# the late window of the accumulators: the last quarter of the samples, which starts after the transients of every
+# shipped scenario (their starts recover within the first half; auvtrack.failures has the measurements)
+LATE_FRACTION = 0.25
 
 # a state beyond these is treated as diverged (the run stops and is flagged)
 MAX_SPEED = 50.0  # m/s
@@ -642,6 +651,7 @@ def _batch_loop_for(model):
                 act[2],
             )
             prev_es = prev_ed = prev_ep = prev_eh = 0.0  # the errors at the previous sample (for the IAE)
+            late_from = n_steps - int(n_steps * LATE_FRACTION)  # first sample of the late window
             for k in range(n_steps):
                 t = k * ts
                 r = ref[k]
@@ -698,11 +708,17 @@ def _batch_loop_for(model):
                 acc[ACC.pos_sse] += pos2
                 acc[ACC.pos_max] = max(acc[ACC.pos_max], math.sqrt(pos2))
                 acc[ACC.lat_sse] += dy * dy
+                xt2 = 0.0
                 if has_path(g):
                     xt = cross_track(g, gt, x, y)
-                    acc[ACC.xt_sse] += xt * xt
-                    acc[ACC.sse_3d] += xt * xt + e_depth * e_depth
+                    xt2 = xt * xt
+                    acc[ACC.xt_sse] += xt2
+                    acc[ACC.sse_3d] += xt2 + e_depth * e_depth
                 acc[ACC.steps] += 1.0
+                if k >= late_from:
+                    acc[ACC.late_steps] += 1.0
+                    acc[ACC.late_sse_heading] += e_head * e_head
+                    acc[ACC.late_sse_track] += xt2 + e_depth * e_depth
                 if n_rec > 0 and k % rec_every == 0:
                     row = k // rec_every
                     if row < n_rec:

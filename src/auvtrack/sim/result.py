@@ -46,7 +46,11 @@ def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True)
     -------
     dict
         Metric name -> value: RMS errors and IAE in the loops' units (m/s, m, rad; IAE times s), efforts,
-        saturation fractions [-], ``diverged`` (bool) and ``simulated_time`` [s].
+        saturation fractions [-], ``diverged`` (bool), ``simulated_time`` [s], and over the last quarter of the
+        samples (``auvtrack.sim.kernel.LATE_FRACTION``; NaN if the run diverged before it) ``late_rms_e_heading``
+        [rad], the RMS wrapped heading error, and ``late_rms_tracked_error`` [m], the RMS of
+        sqrt((y - f(x))^2 + (z_ref - z)^2) (the depth error alone without a path): what
+        :mod:`auvtrack.failures` judges.
     """
     n = max(acc[ACC.steps], 1.0)
     out: dict[str, float] = {}
@@ -65,6 +69,11 @@ def summarize_accumulators(acc: np.ndarray, ts: float, tracks_path: bool = True)
     out["rms_tracking_3d"] = float(np.sqrt(acc[ACC.sse_3d] / n)) if tracks_path else nan
     out["diverged"] = bool(acc[ACC.diverged])
     out["simulated_time"] = float(acc[ACC.steps] * ts)
+    # the end of the run (kernel.LATE_FRACTION of the samples), which auvtrack.failures judges; NaN if the run
+    # stopped (diverged) before it
+    n_late = acc[ACC.late_steps]
+    out["late_rms_e_heading"] = float(np.sqrt(acc[ACC.late_sse_heading] / n_late)) if n_late > 0 else nan
+    out["late_rms_tracked_error"] = float(np.sqrt(acc[ACC.late_sse_track] / n_late)) if n_late > 0 else nan
     return out
 
 
