@@ -565,8 +565,31 @@ def tune(
         list[str] | None, typer.Option("--family", help="PID, FLC and/or FAPID (default all three).")
     ] = None,
     vehicle: Annotated[str, typer.Option("--vehicle", help="paper (default) or remus100.")] = "paper",
+    replicates: Annotated[
+        int | None,
+        typer.Option(
+            "--replicates",
+            help="Tune every stage R times with independent seeds (default 5 with any "
+            "of these options; replicate 0 is the shipped seed) and print the spread of their costs.",
+        ),
+    ] = None,
+    budget: Annotated[
+        int | None, typer.Option("--budget", help="Admissible candidates per stage (default the protocol's 96).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Stage directory, resumed if it exists (default tune/<vehicle>).")
+    ] = None,
+    dask_local: Annotated[
+        int | None, typer.Option("--dask-local", help="Run the stages on a loopback Dask cluster of N workers.")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Run the stages on the Dask scheduler at tcp://HOST:PORT.")
+    ] = None,
 ) -> None:
     """Re-run the fair tuning protocol of the PID, FLC and FAPID families (see auvtrack.tuning).
+
+    With --replicates, --budget, --out, --dask-local or --scheduler every stage is tuned R times into a resumable
+    stage directory (see auvtrack.tuning_replicates) and the spread of the replicates' costs is printed.
     \f
     Parameters
     ----------
@@ -576,6 +599,16 @@ def tune(
         Families to tune: PID, FLC and/or FAPID (default all three).
     vehicle : str
         Whose controllers to tune: ``paper`` or ``remus100``.
+    replicates : int, optional
+        Replicates per stage (>= 1).
+    budget : int, optional
+        Admissible candidates per stage (>= 1).
+    out : Path, optional
+        Stage directory of the replicated tuning.
+    dask_local : int, optional
+        Worker processes of a loopback Dask cluster.
+    scheduler : str, optional
+        Address of a Dask scheduler.
     """
     from auvtrack import tuning
 
@@ -588,6 +621,46 @@ def tune(
             _fail(f"--family: must be one of {', '.join(tuning.FAMILIES)} (got {f!r})")
     if write and sorted(families) != sorted(tuning.FAMILIES):
         _fail(f"--write rewrites the whole tuned section (PID, FLC and FAPID): drop --family (got {families})")
+    if any(v is not None for v in (replicates, budget, out, dask_local, scheduler)):
+        from auvtrack import tuning_replicates as tr
+
+        if write:
+            _fail("--write: not with replicated tuning yet (writing every replicate into the library is a later "
+                  "step); `auvtrack tune --write` alone rewrites the shipped protocol's values")  # fmt: skip
+        checks = (("--replicates", replicates, 1), ("--budget", budget, 1), ("--dask-local", dask_local, 1))
+        for name, value, least in checks:
+            if value is not None and value < least:
+                _fail(f"{name}: must be >= {least} (got {value})")
+        if scheduler is not None and dask_local is not None:
+            _fail("--scheduler: give either --scheduler or --dask-local, not both")
+        out = out if out is not None else Path("tune") / vehicle
+        _check_out(out)
+        from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        n_rep = tr.REPLICATES if replicates is None else replicates
+        with _progress(
+            _console(), TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+        ) as progress:  # fmt: skip
+            bars: dict[str, int] = {}  # rich task ids
+            each = tuning.N_ADMISSIBLE if budget is None else budget
+
+            def on_stage(stage, n_done: int, n_total: int) -> None:
+                if stage is None:  # the plan: reused stages count as done, without skewing the ETA
+                    bars["stages"] = progress.add_task("stages", total=n_total, completed=n_done)
+                    if dask_local is None and scheduler is None:  # candidates are counted in this process only
+                        bars["cand"] = progress.add_task("admissible candidates", total=(n_total - n_done) * each)
+                else:
+                    progress.advance(bars["stages"])
+
+            result = tr.tune_replicates(
+                out, replicates=n_rep, budget=each, families=families, vehicle=vehicle, scheduler=scheduler,
+                dask_local=dask_local, on_stage=on_stage,
+                on_candidates=lambda n: progress.advance(bars["cand"], n) if "cand" in bars else None,
+            )  # fmt: skip
+        typer.echo(tr.format_spread(result.spread()))
+        typer.echo(f"{len(result.computed)} stages tuned, {len(result.reused)} reused, in {out}/")
+        return
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
     with _progress(

@@ -288,6 +288,8 @@ def tune_replicates(
     vehicle: str = "paper",
     overrides: dict[str, Any] | None = None,
     client: Any = None,
+    scheduler: str | None = None,
+    dask_local: int | None = None,
     on_stage: Callable[[Stage | None, int, int], None] | None = None,
     on_candidates: Callable[[int], None] | None = None,
 ) -> ReplicatedTuning:
@@ -310,7 +312,13 @@ def tune_replicates(
     overrides : dict, optional
         Dotted assignments applied to every case's scenario (shortened cases in tests and measurements).
     client : dask.distributed.Client, optional
-        Run the stages there (in parallel where they do not depend on each other); default: in this process.
+        Run the stages there (in parallel where they do not depend on each other; not closed here).
+    scheduler : str, optional
+        Address ``tcp://HOST:PORT`` of a dask.distributed scheduler to run the stages on.
+    dask_local : int, optional
+        Start a loopback Dask LocalCluster of this many worker processes for the stages. Without ``client``,
+        ``scheduler`` or ``dask_local`` the stages run in this process. The cluster is started only after every
+        check passed, and only if a stage is missing.
     on_stage : callable, optional
         ``on_stage(stage, n_done, n_total)``: once with ``stage=None`` before any stage runs (``n_done`` = the
         stages reused), then after each stage file is written.
@@ -325,6 +333,10 @@ def tune_replicates(
         raise ConfigError("--replicates", replicates, "must be an integer >= 1")
     if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
         raise ConfigError("--budget", budget, "must be an integer >= 1 (admissible candidates per stage)")
+    if scheduler is not None and dask_local is not None:
+        raise ConfigError("--scheduler", scheduler, "give either --scheduler or --dask-local, not both")
+    if dask_local is not None and (isinstance(dask_local, bool) or not isinstance(dask_local, int) or dask_local < 1):
+        raise ConfigError("--dask-local", dask_local, "must be an integer >= 1")
     if vehicle not in tuning.SUITES:
         raise ConfigError("--vehicle", vehicle, f"must be one of {', '.join(tuning.SUITES)}")
     for f in families:
@@ -371,12 +383,13 @@ def tune_replicates(
             on_stage(stage, len(reused) + len(computed), len(stages))
 
     overrides_json = json.dumps(overrides or {}, sort_keys=True)
-    if client is None:
-        for s in pending:
-            others = {lp: records[Stage(s.replicate, "PID", lp)] for lp in deps[s]}
-            done(s, run_stage(vehicle, s, budget, others, overrides_json, on_candidates))
-    else:
-        _run_dask(client, vehicle, pending, deps, records, budget, overrides_json, settings, done)
+    with dask_client(client, scheduler, dask_local, bool(pending)) as dask:
+        if dask is None:
+            for s in pending:
+                others = {lp: records[Stage(s.replicate, "PID", lp)] for lp in deps[s]}
+                done(s, run_stage(vehicle, s, budget, others, overrides_json, on_candidates))
+        else:
+            _run_dask(dask, vehicle, pending, deps, records, budget, overrides_json, settings, done)
     return ReplicatedTuning(out, dict(sorted(records.items())), computed, reused)
 
 
@@ -400,22 +413,26 @@ def _run_dask(client, vehicle, pending, deps, records, budget, overrides_json, s
 
 
 @contextlib.contextmanager
-def dask_client(scheduler: str | None = None, dask_local: int | None = None) -> Iterator[Any]:
-    """A Dask client for ``scheduler`` (``tcp://HOST:PORT``) or a loopback cluster of ``dask_local`` workers.
+def dask_client(
+    client: Any = None, scheduler: str | None = None, dask_local: int | None = None, needed: bool = True
+) -> Iterator[Any]:
+    """The Dask client to run on: ``client``, or one for ``scheduler`` or a loopback cluster of ``dask_local``.
 
-    Yields None (run in this process) when neither is given; closes what it opened.
+    Yields None (run in this process) when none is given or not ``needed``; closes only what it opened.
 
     Parameters
     ----------
+    client : dask.distributed.Client, optional
+        An existing client (yielded as is).
     scheduler : str, optional
         Address of an existing dask.distributed scheduler.
     dask_local : int, optional
         Worker processes of a loopback LocalCluster (:func:`auvtrack.campaign.runner.local_cluster`).
+    needed : bool
+        Whether there is work to run (no cluster is started for none).
     """
-    if scheduler is not None and dask_local is not None:
-        raise ConfigError("--scheduler", scheduler, "give either --scheduler or --dask-local, not both")
-    if scheduler is None and dask_local is None:
-        yield None
+    if client is not None or not needed or (scheduler is None and dask_local is None):
+        yield client
         return
     from dask.distributed import Client
 
@@ -424,16 +441,16 @@ def dask_client(scheduler: str | None = None, dask_local: int | None = None) -> 
     cluster = None
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="20s")
+            own = Client(scheduler, timeout="20s")
         except Exception as exc:  # any failure to connect is the address's
             raise ConfigError("--scheduler", scheduler, f"cannot connect: {exc or type(exc).__name__}") from None
     else:
         cluster = local_cluster(int(dask_local))
-        client = Client(cluster)
+        own = Client(cluster)
     try:
-        yield client
+        yield own
     finally:
-        client.close()
+        own.close()
         if cluster is not None:
             cluster.close()
 
