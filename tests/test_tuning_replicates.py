@@ -137,3 +137,16 @@ def test_cli_resumes_a_stage_directory_and_prints_the_spread(cli, two_replicates
     code, out, _ = cli("tune", "--replicates", "2", "--budget", "4", "--family", "FAPID", "--out", target)
     assert code == 0, out
     assert "| PID speed | 2 |" in out and "| FAPID speed | 2 |" in out and "0 stages tuned, 4 reused" in out
+
+
+def test_on_dask_the_stages_wait_for_their_pid_and_give_the_same_records(two_replicates, tmp_path):
+    """Replicate 0's PID is read from its file, replicate 1's is a future FAPID waits for: the same records."""
+    from dask.distributed import Client
+
+    shutil.copy(two_replicates.out / "PID_speed_r00.json", tmp_path)
+    with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as client:
+        on_dask = tr.tune_replicates(tmp_path, replicates=2, client=client, **KW)
+    assert on_dask.reused == [tr.Stage(0, "PID", "speed")] and len(on_dask.computed) == 3
+    assert {s: _without_timing(r) for s, r in on_dask.records.items()} == {
+        s: _without_timing(r) for s, r in two_replicates.records.items()
+    }
