@@ -30,7 +30,7 @@ def test_module_imports_first(module):
 LAYERS = {
     # 0: leaves every layer may use
     "_version": 0, "errors": 0, "io": 0, "config": 0, "stats": 0, "integrals": 0, "figures": 0, "layout": 0,
-    "report_html": 0, "compile_notice": 0, "verbosity": 0,
+    "report_html": 0, "compile_notice": 0, "verbosity": 0, "verdicts": 0, "suite_stats": 0,
     # 1: the vehicle, fuzzy inference, guidance laws and references, disturbances (each with its config)
     "model": 1, "fuzzy": 1, "guidance": 1, "disturbance": 1,
     # 2: controller specs and laws, certificates and the gate; sensors and the navigation filter

@@ -20,7 +20,10 @@ What is drawn (:func:`draw_overrides`), independently per draw:
 Verdict of a pair (A, B), from the 95 % paired-bootstrap interval [lo, hi] of mean(RMSE_A - RMSE_B) and a
 practical margin ``delta = RELEVANCE * (mean RMSE_A + mean RMSE_B) / 2`` (1 %: differences smaller than that are
 of no interest to anyone choosing a controller, however many draws resolve them): "A better" if hi < -delta,
-"B better" if lo > delta, "equivalent" if -delta < lo and hi < delta, "not distinguishable" otherwise.
+"B better" if lo > delta, "equivalent" if -delta < lo and hi < delta, "not distinguishable" otherwise. This is the
+one definition of :mod:`auvtrack.verdicts` (``verdict`` and ``RELEVANCE`` here are its names); every pair also
+carries its verdict at the margins 0.5, 1 and 2 % (:func:`margin_sensitivity` lists the pairs whose verdict
+changes with the margin).
 The draws of the reported comparison use ``TEST_SEED``; tuning uses other draws (``auvtrack.tuning``), so no
 verdict is reported on the draws a controller was tuned on.
 """
@@ -41,13 +44,14 @@ from auvtrack.sim.limits import check_draws
 from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import run_batch_specs
 from auvtrack.stats import bootstrap_paired_difference
+from auvtrack.verdicts import DEFAULT_MARGIN, margin_delta, verdict, verdicts_by_margin
 
 TEST_SEED = 20251016  # draws of the reported comparison (tuning uses auvtrack.tuning.TUNE_SEED)
 N_DRAWS = 24
 STEP_JITTER = 2.5  # s
 OFFSET = 1.0  # m
 N_BOOT = 2000
-RELEVANCE = 0.01  # practical margin of a verdict, relative to the pair's mean RMSE
+RELEVANCE = DEFAULT_MARGIN  # practical margin of a verdict, relative to the pair's mean RMSE (auvtrack.verdicts)
 
 
 def _jitter_profile(profile: Mapping[str, Any], rng: np.random.Generator, jitter: float) -> dict[str, Any] | None:
@@ -136,7 +140,8 @@ class PairVerdict:
     b: str
     mean_difference: float
     ci95: tuple[float, float]
-    verdict: str  # "a better" etc. with the names filled in
+    verdict: str  # "a better" etc. with the names filled in, at the default margin (1 %)
+    by_margin: dict[str, str] = field(default_factory=dict)  # "0.5%" / "1%" / "2%" -> verdict at that margin
 
     @property
     def significant(self) -> bool:
@@ -182,39 +187,11 @@ class DrawComparison:
                     "mean_difference": f(p.mean_difference),
                     "ci95": [f(p.ci95[0]), f(p.ci95[1])],
                     "verdict": p.verdict,
+                    "verdict_by_margin": dict(p.by_margin),
                 }
                 for p in self.pairs
             ],
         }
-
-
-def verdict(a: str, b: str, lo: float, hi: float, delta: float = 0.0) -> str:
-    """The verdict text for a 95 % interval [lo, hi] of mean(RMSE_a - RMSE_b) with practical margin ``delta``.
-
-    Parameters
-    ----------
-    a, b : str
-        Names of the two controllers.
-    lo, hi : float
-        The 95 % interval of the mean paired difference, in the metric's unit (m or rad).
-    delta : float
-        Practical-equivalence margin, same unit (>= 0).
-
-    Returns
-    -------
-    str
-        ``"<a> better"``, ``"<b> better"``, ``"equivalent"`` or ``"not distinguishable"`` (with a reason if no finite
-        pairs).
-    """
-    if not (np.isfinite(lo) and np.isfinite(hi)):
-        return "not distinguishable (no finite pairs)"
-    if hi < -delta:
-        return f"{a} better"
-    if lo > delta:
-        return f"{b} better"
-    if -delta < lo and hi < delta:
-        return "equivalent"
-    return "not distinguishable"
 
 
 def normalised_effort(summary: Mapping[str, float], scenario: Scenario) -> float:
@@ -317,6 +294,32 @@ def compare_over_draws(
     for ia, a in enumerate(names):
         for b in names[ia + 1 :]:
             mean, lo, hi = bootstrap_paired_difference(values[a], values[b], n_boot=n_boot, seed=seed)
-            delta = RELEVANCE * 0.5 * (out.intervals[a][0] + out.intervals[b][0])
-            out.pairs.append(PairVerdict(a, b, mean, (lo, hi), verdict(a, b, lo, hi, delta)))
+            ma, mb = out.intervals[a][0], out.intervals[b][0]
+            by_margin = verdicts_by_margin(a, b, lo, hi, ma, mb)
+            out.pairs.append(PairVerdict(a, b, mean, (lo, hi), verdict(a, b, lo, hi, margin_delta(ma, mb)), by_margin))
+    return out
+
+
+def margin_sensitivity(comparisons: Mapping[str, DrawComparison]) -> dict[str, dict[str, dict[str, str]]]:
+    """The verdict of every pair of every experiment at each margin of :data:`auvtrack.verdicts.MARGINS`.
+
+    From the draws already run (no simulation): each pair's interval is kept, only the margin changes.
+
+    Parameters
+    ----------
+    comparisons : mapping
+        Experiment name -> its :class:`DrawComparison` (e.g. ``run_experiment(...).draws``).
+
+    Returns
+    -------
+    dict
+        ``{experiment: {"A vs B": {"0.5%": verdict, "1%": verdict, "2%": verdict}}}``; a pair whose verdicts
+        differ between margins is one that hangs on the choice of margin.
+    """
+    out: dict[str, dict[str, dict[str, str]]] = {}
+    for name, cmp in comparisons.items():
+        out[name] = {}
+        for p in cmp.pairs:
+            ma, mb = cmp.intervals[p.a][0], cmp.intervals[p.b][0]
+            out[name][f"{p.a} vs {p.b}"] = verdicts_by_margin(p.a, p.b, *p.ci95, ma, mb)
     return out

@@ -195,12 +195,13 @@ def print_summary(summary: dict[str, Any], console: Any = None, title: str = "ca
                       rate)  # fmt: skip
         t.add_section()
     console.print(t)
-    p = Table(title="paired differences A - B on the same runs (bootstrap 95% CI of the mean)")
+    p = Table(title="paired differences A - B on the same runs (bootstrap 95% CI of the mean; 1% margin)")
     for col in ("A", "B", "metric", "pairs", "mean A - B", "95% CI", "verdict"):
         p.add_column(col, justify="left" if col in ("A", "B", "metric", "verdict") else "right")
     for r in summary["paired"]:
         lo, hi = r["ci_low"], r["ci_high"]
-        verdict = campaign_verdict(lo, hi)
+        means = (summary["controllers"][r[k]]["metrics"][r["metric"]]["mean"] for k in ("a", "b"))
+        verdict = campaign_verdict(lo, hi, *means, a=r["a"], b=r["b"])  # reproduce's margin and wording
         p.add_row(r["a"], r["b"], r["metric"], str(r["pairs"]), f"{r['mean_diff']:.4g}", f"[{lo:.4g}, {hi:.4g}]",
                   verdict)  # fmt: skip
     console.print(p)

@@ -14,6 +14,7 @@ from markupsafe import Markup
 from auvtrack._version import __version__
 from auvtrack.report_html.cells import command_row, hash_span, json_text, number, text
 from auvtrack.report_html.render import figures_section, page, render, table
+from auvtrack.verdicts import DEFAULT_MARGIN, margin_delta, verdict
 
 __all__ = ["campaign_captions", "campaign_report", "campaign_verdict"]
 
@@ -54,23 +55,52 @@ def campaign_captions(figures: Sequence[str | Path], metrics: Sequence[str] = ()
     return out
 
 
-def campaign_verdict(ci_low: float, ci_high: float) -> str:
-    """The verdict of a campaign's paired difference A - B from its 95 % interval.
+def campaign_verdict(
+    ci_low: float | None,
+    ci_high: float | None,
+    mean_a: float | None,
+    mean_b: float | None,
+    *,
+    a: str = "A",
+    b: str = "B",
+    margin: float = DEFAULT_MARGIN,
+) -> str:
+    """The verdict of a campaign's paired difference A - B: the one definition of :mod:`auvtrack.verdicts`.
+
+    The same margin and wording as ``reproduce``: ``"equivalent"`` when the 95 % interval lies within ``margin``
+    (1 %) of the pair's mean, ``"<a> better"`` / ``"<b> better"`` when it lies beyond the margin on one side,
+    ``"not distinguishable"`` otherwise.
 
     Parameters
     ----------
     ci_low, ci_high : float
-        The 95 % bootstrap interval of the mean of metric_A - metric_B (metric's unit).
+        The 95 % bootstrap interval of the mean of metric_A - metric_B (metric's unit; None or NaN: not finite).
+    mean_a, mean_b : float
+        Each controller's mean of the metric over its runs that did not fail (metric's unit): the margin is relative
+        to their mean, as in ``reproduce``.
+    a, b : str
+        Names of A and B in the verdict.
+    margin : float
+        Relative practical margin [-].
 
     Returns
     -------
     str
-        ``"A lower"`` (the whole interval below 0), ``"B lower"``, ``"no significant difference"``, or ``"-"`` when
-        the interval is not finite.
+        ``"<a> better"``, ``"<b> better"``, ``"equivalent"``, ``"not distinguishable"``, or ``"not
+        distinguishable (no finite pairs)"`` when the interval is not finite.
     """
-    if ci_low is None or ci_high is None or not (math.isfinite(ci_low) and math.isfinite(ci_high)):
-        return "-"
-    return "A lower" if ci_high < 0 else "B lower" if ci_low > 0 else "no significant difference"
+
+    def finite(x: float | None) -> float:
+        return math.nan if x is None else float(x)
+
+    lo, hi = finite(ci_low), finite(ci_high)
+    return verdict(a, b, lo, hi, margin_delta(finite(mean_a), finite(mean_b), margin))
+
+
+def _pair_means(summary: Mapping[str, Any], row: Mapping[str, Any]) -> tuple[float | None, float | None]:
+    """Each controller's mean of the pair's metric (None if the summary does not have it)."""
+    ctrls = summary.get("controllers", {})
+    return tuple(ctrls.get(row[k], {}).get("metrics", {}).get(row["metric"], {}).get("mean") for k in ("a", "b"))
 
 
 def campaign_report(
@@ -150,7 +180,7 @@ def campaign_report(
                 Markup(
                     f"[{number(s, 'paired', k, 'ci_low', fmt='+.4g')}, {number(s, 'paired', k, 'ci_high', fmt='+.4g')}]"
                 ),
-                text(campaign_verdict(r["ci_low"], r["ci_high"])),
+                text(campaign_verdict(r["ci_low"], r["ci_high"], *_pair_means(s, r), a=r["a"], b=r["b"])),
             ]
         )
     paired = table(
@@ -159,7 +189,8 @@ def campaign_report(
         numeric={3, 4, 5},
         table_id="paired",
         caption="Paired differences A - B on the same runs (common random numbers; "
-        "percentile bootstrap 95 % interval of the mean).",
+        "percentile bootstrap 95 % interval of the mean). Verdict as in reproduce: equivalent within 1 % of the "
+        "pair's mean, better when the interval lies beyond it.",
     )
     wrow = [
         [
