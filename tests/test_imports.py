@@ -35,8 +35,9 @@ LAYERS = {
     "model": 1, "fuzzy": 1, "guidance": 1, "disturbance": 1,
     # 2: controller specs and laws, certificates and the gate; sensors and the navigation filter
     "control": 2, "navigation": 2,
-    # 3: the closed-loop kernel, batch runner, Result, a scenario turned into runs; metrics of a Result
-    "sim": 3, "metrics": 3,
+    # 3: the closed-loop kernel, batch runner, Result, a scenario turned into runs; metrics of a Result and the
+    # failure definition over its summary
+    "sim": 3, "metrics": 3, "failures": 3,
     # 4: scenario files, campaigns, experiments and what compares or tunes over them
     "scenarios": 4, "campaign": 4, "experiments": 4, "comparison": 4, "sensitivity": 4, "tuning": 4, "export": 4,
     "fmi": 4, "tuning_replicates": 4,

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from auvtrack.failures import count_failures, failure_kinds
 from auvtrack.scenarios.loader import apply_overrides, scenario_from_dict
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.build import scenario_runs
@@ -159,6 +160,8 @@ class DrawComparison:
     values: dict[str, np.ndarray]  # controller -> (n_draws,) RMSE
     effort: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) normalised effort
     activity: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) actuator activity
+    # controller -> auvtrack.failures.count_failures over the draws (runs failed in any way, and per kind)
+    failures: dict[str, dict[str, int]] = field(default_factory=dict)
     intervals: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # mean, lo, hi
     pairs: list[PairVerdict] = field(default_factory=list)
 
@@ -177,6 +180,7 @@ class DrawComparison:
                     "ci95": [f(lo), f(hi)],
                     "effort_mean": f(float(np.mean(self.effort[k]))),
                     "activity_mean": f(float(np.mean(self.activity[k]))),
+                    **({"failures": dict(self.failures[k])} if k in self.failures else {}),
                 }
                 for k, (m, lo, hi) in self.intervals.items()
             },
@@ -280,14 +284,17 @@ def compare_over_draws(
     values = {n: np.empty(n_draws) for n in names}
     effort = {n: np.empty(n_draws) for n in names}
     activity = {n: np.empty(n_draws) for n in names}
+    kinds: dict[str, list[tuple[str, ...]]] = {n: [] for n in names}
     for k, res in enumerate(results):
         i, j = divmod(k, len(names))
+        kinds[names[j]].append(failure_kinds(res.summary))  # counted, not dropped: the values stay as they were
         values[names[j]][i] = math.nan if res.diverged else res.summary[key]
         effort[names[j]][i] = normalised_effort(res.summary, draws[i])
         activity[names[j]][i] = normalised_activity(res.summary, draws[i])
     out = DrawComparison(
         scenario=scenario.name, metric=scenario.metric, seed=seed, values=values, effort=effort, activity=activity
     )
+    out.failures.update({n: count_failures(kinds[n]) for n in names})
     zeros = np.zeros(n_draws)
     for n in names:
         out.intervals[n] = bootstrap_paired_difference(values[n], zeros, n_boot=n_boot, seed=seed)

@@ -54,6 +54,7 @@ import numpy as np
 from auvtrack.comparison import draw_scenarios
 from auvtrack.control.spec import Autopilot, FAPIDSpec, FLCSpec, GainBounds, LoopSpec
 from auvtrack.experiments import STEP_CHANNEL, run_step_metrics
+from auvtrack.failures import SATURATION_CAP  # the one cap: a run saturated longer fails (auvtrack.failures)
 from auvtrack.scenarios.loader import load_scenario, scenario_runs
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.result import TRACKED_ERROR_KEY
@@ -65,7 +66,6 @@ N_ADMISSIBLE = 96
 MAX_PROPOSALS = 20 * N_ADMISSIBLE
 POPSIZE = 12
 EFFORT_WEIGHT = 1.0
-SATURATION_CAP = 0.25
 OVERSHOOT_CAP = 0.25  # of the step, on the speed and depth cases
 OVERSHOOT_RECORD_EVERY = 10  # the overshoot is read from samples 0.1 s apart
 MS_MAX = 2.0

@@ -1,8 +1,8 @@
 """Simulating one chunk of a campaign: :func:`run_chunk` here, :func:`chunk_task` on a Dask worker.
 
 A chunk is one call of the compiled batch kernel over its runs and controllers, metrics only; its table (one row
-per run and controller, the columns of :mod:`auvtrack.campaign.runner`) depends only on the plan and the chunk
-index.
+per run and controller, the columns of :mod:`auvtrack.campaign.runner`, and ``failure``: the kinds of
+:func:`auvtrack.failures.failure_kinds`, ``""`` when none) depends only on the plan and the chunk index.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 from auvtrack.campaign.plan import CampaignPlan, build_specs, metric_names, plan_from_payload
 from auvtrack.campaign.spec import sample_run
 from auvtrack.errors import ConfigError
+from auvtrack.failures import failure_kinds, failure_label
 from auvtrack.sim.runner import RunSpec
 
 __all__ = ["chunk_task", "run_chunk"]
@@ -74,14 +75,17 @@ def run_chunk(plan: CampaignPlan, chunk: int) -> Any:
     for i, p in zip(runs, params, strict=True):
         for ctrl in campaign.controllers:
             if i in errors:
-                m, diverged, invalid, err = nan_metrics, False, True, errors[i]
+                m, diverged, invalid, err, failure = nan_metrics, False, True, errors[i], ""
             else:
                 m = _metrics(acc[j], ts, specs[j].tracks_path)
                 diverged, invalid, err = bool(m["diverged"]), False, ""
+                failure = failure_label(failure_kinds(m))  # auvtrack.failures: the one definition of a failure
                 j += 1
+            # failed (no metrics: they stop at the divergence or do not exist) is narrower than failure (any kind)
             rows.append({
                 "run": i, "controller": ctrl, "chunk": chunk, **p, **{k: m[k] for k in names},
-                "diverged": diverged, "invalid": invalid, "failed": diverged or invalid, "error": err,
+                "diverged": diverged, "invalid": invalid, "failed": diverged or invalid, "failure": failure,
+                "error": err,
             })  # fmt: skip
     df = pd.DataFrame(rows)
     df["run"] = df["run"].astype("int64")

@@ -1,10 +1,11 @@
 """Summaries, paired bootstrap comparisons and figures of a finished (or partial) campaign.
 
-Statistics of a metric are over the runs that did not fail (``failed`` rows are counted in the failure rate
-instead, since their metrics stop at the divergence or do not exist). The comparison of two controllers A and B
-is paired: on every run index where neither failed, ``d_i = metric_A(i) - metric_B(i)`` (same sampled vehicle and
-sea, common random numbers), and the 95 % confidence interval of the mean of ``d`` is the percentile bootstrap
-over runs, with its own seed derived from the campaign seed, the pair and the metric (repeatable).
+Statistics of a metric are over the runs whose metrics exist (``failed`` rows, diverged or invalid, are counted
+in the failure rate instead, since their metrics stop at the divergence or do not exist); the failure rate also
+counts the runs of every other kind of :mod:`auvtrack.failures` (the ``failure`` column). The comparison of two
+controllers A and B is paired: on every run index where neither failed, ``d_i = metric_A(i) - metric_B(i)`` (same
+sampled vehicle and sea, common random numbers), and the 95 % confidence interval of the mean of ``d`` is the
+percentile bootstrap over runs, with its own seed derived from the campaign seed, the pair and the metric (repeatable).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from auvtrack.campaign.runner import (
 )
 from auvtrack.campaign.spec import NOISE_SEED
 from auvtrack.errors import ConfigError
+from auvtrack.failures import count_failures
 from auvtrack.io import atomic_write_text, output_path
 from auvtrack.report_html import REPORT_NAME, campaign_report, campaign_verdict, write_report
 from auvtrack.stats import bootstrap_paired_difference
@@ -122,10 +124,14 @@ def summarize(
     Returns
     -------
     dict
-        ``{"runs": int, "controllers": {name: {"runs", "failed", "failure_rate", "metrics": {metric: {"mean",
-        "std", "p5", "p25", "p50", "p75", "p95", "max"}}}}, "paired": [{"a", "b", "metric", "pairs", "mean_diff",
-        "ci_low", "ci_high"}]}`` where ``mean_diff`` is the mean of ``a - b`` (negative: ``a`` has the smaller
-        metric, i.e. tracks better for an error metric). Statistics use non-failed runs (module doc).
+        ``{"runs": int, "controllers": {name: {"runs", "failed", "diverged", "failure_rate", "failures",
+        "metrics": {metric: {"mean", "std", "p5", "p25", "p50", "p75", "p95", "max"}}}}, "paired": [{"a", "b",
+        "metric", "pairs", "mean_diff", "ci_low", "ci_high"}]}`` where ``mean_diff`` is the mean of ``a - b``
+        (negative: ``a`` has the smaller metric, i.e. tracks better for an error metric). ``failed`` counts the
+        runs that failed in any way of :mod:`auvtrack.failures` or were invalid, ``failure_rate`` is ``failed /
+        runs``, and ``failures`` gives ``failed``, the runs of each kind and ``invalid``. Statistics use the runs
+        whose metrics exist (neither diverged nor invalid, module doc): a run that lost its path or oscillated
+        keeps its (large) metrics there.
     """
     out: dict[str, Any] = {"runs": int(df["run"].nunique()), "controllers": {}, "paired": []}
     wide: dict[str, Any] = {}
@@ -144,12 +150,13 @@ def summarize(
             else:
                 stats[m] = dict.fromkeys(["mean", "std", *(f"p{p}" for p in PERCENTILES), "max"], math.nan)
         n = len(rows)
-        n_failed = int(rows["failed"].sum())
+        failures = _failure_counts(rows)
         out["controllers"][name] = {
             "runs": n,
-            "failed": n_failed,
+            "failed": failures["failed"],
             "diverged": int(rows["diverged"].sum()),
-            "failure_rate": n_failed / n if n else math.nan,
+            "failure_rate": failures["failed"] / n if n else math.nan,
+            "failures": failures,
             "metrics": stats,
         }
         wide[name] = rows[metrics].where(~rows["failed"])  # failed runs drop out of the pairs
@@ -164,6 +171,19 @@ def summarize(
                     {"a": a, "b": b, "metric": m, "pairs": pairs, "mean_diff": mean, "ci_low": lo, "ci_high": hi}
                 )
     return out
+
+
+def _failure_counts(rows: Any) -> dict[str, int]:
+    """Runs that failed in any way (:mod:`auvtrack.failures`, or an invalid draw), and per kind and ``invalid``.
+
+    A table written before the ``failure`` column existed counts its divergences only.
+    """
+    kinds = rows["failure"] if "failure" in rows else np.where(rows["diverged"], "divergence", "")
+    counts = count_failures(kinds)
+    invalid = rows["invalid"].to_numpy(bool)
+    counts["failed"] += int(np.sum(invalid))  # an invalid draw has no failure kind (it was never simulated)
+    counts["invalid"] = int(np.sum(invalid))
+    return counts
 
 
 def print_summary(summary: dict[str, Any], console: Any = None, title: str = "campaign") -> None:
