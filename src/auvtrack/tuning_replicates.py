@@ -272,6 +272,28 @@ def _check_record(path: Path, record: dict[str, Any], settings: dict[str, Any], 
         raise ConfigError(str(path), None, f"holds stage {got}, not {stage.label()}: delete it to recompute it")
 
 
+def _finished(
+    out: Path, stages: Sequence[Stage], settings: dict[str, Any], deps: dict[Stage, list[str]]
+) -> dict[Stage, dict[str, Any]]:
+    """The records of the stages already in ``out`` that a run with ``settings`` reuses (others refused)."""
+    records: dict[Stage, dict[str, Any]] = {}
+    for s in stages:
+        path = out / s.filename
+        if path.exists():
+            rec = _read_stage(path)
+            _check_record(path, rec, settings, s)
+            records[s] = rec
+    for s in stages:  # a dependent stage is reused only with the PID it was tuned with
+        if s in records and any(Stage(s.replicate, "PID", lp) not in records for lp in deps[s]):
+            del records[s]  # its PID is recomputed (the same, being seeded), then so is it
+        elif s in records:
+            want = {lp: _spec_hash(records[Stage(s.replicate, "PID", lp)]["params"]) for lp in deps[s]}
+            if records[s].get("depends_on") != want:
+                pids = ", ".join(Stage(s.replicate, "PID", lp).filename for lp in deps[s])
+                raise ConfigError("depends_on", None, f"{out / s.filename} was tuned with another PID than {pids}")
+    return records
+
+
 def _atomic_json(path: Path, record: dict[str, Any]) -> None:
     from auvtrack.io import atomic_write_text
 
@@ -352,21 +374,7 @@ def tune_replicates(
     settings = protocol_settings(vehicle, budget, {lp: h for lp, (h, _) in info.items()})
     stages = plan_stages(families, loops, replicates)
     deps = {s: _dependencies(s, loops, info[s.loop][1]) for s in stages}
-    records: dict[Stage, dict[str, Any]] = {}
-    for s in stages:  # every check before any work
-        path = out / s.filename
-        if path.exists():
-            rec = _read_stage(path)
-            _check_record(path, rec, settings, s)
-            records[s] = rec
-    for s in stages:  # a dependent stage is reused only with the PID it was tuned with
-        if s in records and any(Stage(s.replicate, "PID", lp) not in records for lp in deps[s]):
-            del records[s]  # its PID is recomputed (the same, being seeded), then so is it
-        elif s in records:
-            want = {lp: _spec_hash(records[Stage(s.replicate, "PID", lp)]["params"]) for lp in deps[s]}
-            if records[s].get("depends_on") != want:
-                pids = ", ".join(Stage(s.replicate, "PID", lp).filename for lp in deps[s])
-                raise ConfigError("depends_on", None, f"{out / s.filename} was tuned with another PID than {pids}")
+    records = _finished(out, stages, settings, deps)  # every check before any work
     reused = [s for s in stages if s in records]
     pending = [s for s in stages if s not in records]
     out.mkdir(parents=True, exist_ok=True)
