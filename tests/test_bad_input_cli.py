@@ -76,7 +76,9 @@ def test_the_arc_length_table_is_bounded_for_a_long_run_on_a_small_path():
     span = MAX_TABLE_POINTS  # 50 points per 0.5 m of the parameter: 100 per metre, over the cap
     with pytest.raises(ConfigError) as info:
         path.at_arc_length(np.array([float(span)]))
-    assert "reference.path.radius" in str(info.value) and "arc-length table" in str(info.value)
+    msg = str(info.value)
+    assert msg.startswith("simulation.duration / reference.path.speed:") and "arc-length table" in msg
+    assert "reference.path.radius" in msg  # the lemniscate's scale is the other knob
 
 
 def test_an_oversized_scenario_file_is_refused_without_reading_it(cli, tmp_path):
@@ -258,3 +260,39 @@ def test_a_gym_env_of_an_enormous_duration_is_refused_before_allocating():
     with pytest.raises(ConfigError) as info:  # was a numpy MemoryError for 745 GiB of references
         make("paper/speed", controlled="speed", overrides={"simulation.duration": 1e9})
     assert "simulation.duration" in str(info.value) and "GiB" in str(info.value)
+
+
+def test_a_misspelt_controller_in_an_override_is_named_with_a_suggestion():
+    with pytest.raises(ConfigError) as info:  # was "controllers.PIDD.speed.kp: not a field of a type = 'off' loop"
+        load_scenario("paper/speed", ["controllers.PIDD.speed.kp=1"])
+    assert str(info.value).startswith("controllers.PIDD: unknown controller; did you mean 'PID'")
+
+
+def test_an_override_may_still_add_a_family_by_giving_its_loop_a_type():
+    sc = load_scenario(
+        "paper/speed",
+        ["controllers.PID2.speed.type=PID", "controllers.PID2.speed.kp=100", "controllers.PID2.speed.ki=10"],
+    )
+    assert sc.controllers["PID2"].speed.kp == 100.0
+
+
+def test_heave_cannot_take_effect_without_a_depth_loop(cli):
+    line = _one_line_error(*cli("certify", "paper/horizontal", "-c", "PID", "--heave", "--continuous"))
+    assert "--heave" in line and "no depth loop" in line
+
+
+@pytest.mark.parametrize("command", [["export-c", "paper/speed", "-c", "PIDD"], ["run", "paper/speed", "-c", "PIDD"]])
+def test_every_command_suggests_the_controller_meant(cli, command):
+    line = _one_line_error(*cli(*command, "--out", cli.cwd / "o"))
+    assert "did you mean 'PID'" in line
+    _nothing_written(cli.cwd)
+
+
+def test_a_directory_given_as_a_scenario_is_named_as_one(cli, tmp_path):
+    line = _one_line_error(*cli("run", tmp_path))
+    assert "is a directory" in line and str(tmp_path) in line
+
+
+def test_an_unknown_name_far_from_every_shipped_one_points_to_the_list(cli):
+    line = _one_line_error(*cli("run", "zzzz"))
+    assert "auvtrack list" in line and len(line) < 160

@@ -53,9 +53,18 @@ def test_a_remus_run_has_no_paper_columns_and_a_paper_run_has_them(cli):
     code, out, err = cli("run", "remus100/fin_step", "--draws", "0", "--no-figure")
     assert code == 0, err
     assert "paper" not in out.split("wrote")[0].lower() and "nRMSE" not in out
-    code, out, err = cli("run", "paper/speed", "-c", "PID", "-c", "FLC", "--draws", "0", "--no-figure")
+    code, out, err = cli("run", "paper/speed", "--draws", "0", "--no-figure")
     assert code == 0, err
     assert "ours beside the paper" in out and "paper nRMSE" in out and "mean [95% CI]" not in out
+    assert re.search(r"FLC\s.*\s0\.3\d\d\s.*0\.343", out)  # our share beside the paper's, both over the three
+
+
+def test_a_subset_of_the_paper_controllers_gets_no_share_beside_the_papers(cli):
+    # a sum-to-one share over PID and FLC alone (0.495 / 0.505) is not the paper's share over three controllers
+    code, out, err = cli("run", "paper/speed", "-c", "PID", "-c", "FLC", "--draws", "0", "--no-figure")
+    assert code == 0, err
+    rows = [line for line in out.splitlines() if " FLC " in line]
+    assert rows and "0.505" not in rows[0] and "0.343" in rows[0]
 
 
 def test_verbosity_goes_through_stdlib_logging(cli):

@@ -56,7 +56,7 @@ def test_missing_sb3_says_how_to_install_it_without_cuda(monkeypatch):
         make_sb3_env("paper/comprehensive", num_envs=2)
 
 
-def test_tiny_ppo_learns_through_the_adapter():
+def test_tiny_ppo_trains_through_the_adapter():
     pytest.importorskip("stable_baselines3")
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor

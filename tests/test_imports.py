@@ -46,7 +46,7 @@ LAYERS = {
     # 5: figures
     "plots": 5,
     # 6: the command line and the top-level API (auvtrack.simulate)
-    "cli": 6, "cli_campaign": 6, "cli_fmu": 6, "api": 6, "": 6,
+    "cli": 6, "cli_campaign": 6, "cli_fmu": 6, "cli_tables": 6, "cli_usage": 6, "api": 6, "": 6,
 }  # fmt: skip
 
 # Run-time imports of a higher layer that are allowed, each with its reason: (module, imported module) -> why.

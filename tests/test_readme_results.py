@@ -15,7 +15,7 @@ NAMES = {"speed": "speed", "depth": "depth", "horizontal": "horizontal", "compre
 
 
 def _number(cell: str) -> float | None:
-    return None if cell.strip() == "-" else float(cell)
+    return None if cell.strip() in ("-", "") else float(cell)
 
 
 def _rows():
@@ -25,7 +25,8 @@ def _rows():
         if cells[0]:
             experiment = NAMES[re.sub(r" \(.*$", "", cells[0])]
         mean, lo, hi = (float(x) for x in re.findall(r"[-+0-9.e]+", cells[3]))
-        rows.append((experiment, cells[1], float(cells[2]), (mean, lo, hi), _number(cells[4]), _number(cells[5])))
+        rows.append((experiment, cells[1], float(cells[2]), (mean, lo, hi), _number(cells[4]), _number(cells[5]),
+                     _number(cells[6]), _number(cells[7])))  # fmt: skip
     return rows
 
 
@@ -44,10 +45,18 @@ def test_readme_tables_match_a_fresh_run():
 def _check_results_rows(experiment, outcome):
     rows = [r for r in _rows() if r[0] == experiment]
     assert [r[1] for r in rows] == list(outcome.table)
-    for _, controller, rmse, interval, nrmse, paper in rows:
+    sc = outcome.scenario
+    tau_key = "tau_effective" if sc.paper_tau_kind == "effective" else "tau63"
+    for _, controller, rmse, interval, nrmse, paper, tau, paper_tau in rows:
         measured = outcome.table[controller]
-        assert rmse == pytest.approx(measured["rmse"], rel=2e-3), controller
-        np.testing.assert_allclose(interval, outcome.draws.intervals[controller], rtol=2e-3, err_msg=controller)
+        # 4 significant digits in the table: rounding moves a value by at most 5e-4 of itself
+        assert rmse == pytest.approx(measured["rmse"], rel=5e-4), controller
+        np.testing.assert_allclose(interval, outcome.draws.intervals[controller], rtol=5e-4, err_msg=controller)
+        if sc.metric in ("speed", "depth"):  # tau, shown to 0.01 s
+            assert tau == pytest.approx(measured[tau_key], abs=0.0051), controller
+            assert paper_tau == sc.paper_tau.get(controller), controller
+        else:
+            assert tau is None and paper_tau is None, controller
         if nrmse is None:
             assert "nrmse" not in measured, controller  # PIDpaper is shown beside the paper's three
         else:

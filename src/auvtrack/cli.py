@@ -95,13 +95,10 @@ def _progress(console, *columns):
 
 
 def _unknown_name(option: str, noun: str, name: str, known) -> None:
-    """Fail on an unknown name with the close matches first (difflib), then the known ones."""
-    import difflib
+    """Refuse an unknown name through the package's one "did you mean" (:func:`auvtrack.errors.unknown_name`)."""
+    from auvtrack.errors import unknown_name
 
-    known = sorted(known)
-    close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
-    hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
-    _fail(f"{option}: unknown {noun} {name!r}; {hint}known: {', '.join(known)}")
+    _fail(str(unknown_name(option, name, known, noun)))
 
 
 def _fail(message: str, code: int = 2) -> None:
@@ -161,89 +158,6 @@ def _write_runs(outcome, runs_dir: Path, fmt: str) -> list[Path]:
     for target, result in zip(targets, outcome.results.values(), strict=True):
         written.append(result.to_parquet(target) if fmt == "parquet" else result.to_csv(target))
     return written
-
-
-def _results_table(outcomes):
-    """The results table, with only the columns that what was run can fill.
-
-    The paper's columns (its normalised RMSE and time constants) appear only for scenarios that carry the paper's
-    numbers; our nRMSE (the paper's sum-to-one normalisation, meaningful only beside the paper's) with them; tau
-    only for the speed and depth experiments; the draws' interval only when there were draws.
-    """
-    from rich.table import Table
-
-    def tau_key(sc) -> str:
-        return "tau_effective" if sc.paper_tau_kind == "effective" else "tau63"
-
-    paper = any(o.scenario.paper_nrmse or o.scenario.paper_tau for o in outcomes)
-    with_tau = any(row.get(tau_key(o.scenario)) is not None for o in outcomes for row in o.table.values())
-    with_draws = any(o.draws is not None for o in outcomes)
-    with_note = any(row.get("diverged") for o in outcomes for row in o.table.values())
-
-    def cells(o, name: str, row) -> dict[str, str]:
-        sc = o.scenario
-        unit = {"speed": "m/s", "heading": "rad"}.get(sc.metric, "m")
-        tau, paper_tau = row.get(tau_key(sc)), sc.paper_tau.get(name)
-        tau_kind = "eff" if tau_key(sc) == "tau_effective" else "tau63"
-        nrmse = row.get("nrmse")
-        return {
-            "RMSE": f"{row['rmse']:.4g} {unit}",
-            "mean [95% CI] over draws": _interval_text(o, name),
-            "nRMSE": f"{nrmse:.3f}" if sc.paper_nrmse and nrmse is not None and nrmse == nrmse else "-",
-            "paper nRMSE": f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
-            "tau [s]": f"{tau:.2f} ({tau_kind})" if tau is not None else "-",
-            "paper tau [s]": f"{paper_tau:.2f}" if paper_tau is not None else "-",
-            "note": "DIVERGED" if row.get("diverged") else "",
-        }
-
-    shown = {
-        "RMSE": True, "mean [95% CI] over draws": with_draws, "nRMSE": paper, "paper nRMSE": paper,
-        "tau [s]": with_tau, "paper tau [s]": paper and with_tau, "note": with_note,
-    }  # fmt: skip
-    title = (
-        "ours beside the paper (normalized RMSE is sum-to-one over the controllers of an experiment)"
-        if paper
-        else "results (RMSE of each scenario's tracked error)"
-    )
-    table = Table(title=title)
-    table.add_column("experiment" if paper else "scenario")
-    table.add_column("controller")
-    for col, on in shown.items():
-        if on:
-            table.add_column(col, justify="left" if col == "note" else "right")
-    for o in outcomes:
-        sc = o.scenario
-        for i, (name, row) in enumerate(o.table.items()):
-            values = cells(o, name, row)
-            label = (f"{sc.name} ({sc.paper_section})" if sc.paper_section else sc.name) if i == 0 else ""
-            table.add_row(label, name, *(values[col] for col, on in shown.items() if on))
-        table.add_section()
-    return table
-
-
-def _interval_text(outcome, name: str) -> str:
-    if outcome.draws is None or name not in outcome.draws.intervals:
-        return "-"
-    m, lo, hi = outcome.draws.intervals[name]
-    return f"{m:.4g} [{lo:.4g}, {hi:.4g}]"
-
-
-def _verdict_table(outcomes):
-    from rich.table import Table
-
-    table = Table(title="paired verdicts over the seeded draws (95 % bootstrap interval of mean RMSE_A - RMSE_B)")
-    for col in ("experiment", "A", "B", "mean A - B", "95% CI", "verdict"):
-        table.add_column(col, justify="right" if col in ("mean A - B", "95% CI") else "left")
-    for o in outcomes:
-        if o.draws is None:
-            continue
-        for i, p in enumerate(o.draws.pairs):
-            table.add_row(
-                f"{o.scenario.name} (n={len(o.draws.values[p.a])})" if i == 0 else "", p.a, p.b,
-                f"{p.mean_difference:+.4g}", f"[{p.ci95[0]:+.3g}, {p.ci95[1]:+.3g}]", p.verdict,
-            )  # fmt: skip
-        table.add_section()
-    return table
 
 
 @_command()
@@ -327,9 +241,11 @@ def reproduce(
             drawn = writer.wait()
         _write_reproduce_report(out, summary, outcomes, drawn)
         progress.update(task, description="done")
-    console.print(_results_table(outcomes))
+    from auvtrack.cli_tables import results_table, verdict_table
+
+    console.print(results_table(outcomes))
     if draws:
-        console.print(_verdict_table(outcomes))
+        console.print(verdict_table(outcomes))
     console.print(f"results in {out}/ (summary.json, report.html, runs/, figures/)")
 
 
@@ -445,9 +361,11 @@ def run(
 
         written.append(_save_figure(plot_experiment(outcome), figure_file))
     console = _console()
-    console.print(_results_table([outcome]))
+    from auvtrack.cli_tables import results_table, verdict_table
+
+    console.print(results_table([outcome]))
     if outcome.draws is not None and outcome.draws.pairs:
-        console.print(_verdict_table([outcome]))
+        console.print(verdict_table([outcome]))
     for p in written:
         console.print(f"wrote {p}")
 
@@ -510,7 +428,6 @@ def certify(
             _fail(f"{name}: applies only to the continuous-time certificates; add --continuous (got {value!r})")
     if tf is not None and not (math.isfinite(tf) and tf >= 0):
         _fail(f"--tf: must be a time constant >= 0 s (got {tf!r})")
-    heave, tf = bool(heave), tf or 0.0
 
     from auvtrack.control.gate import gate
     from auvtrack.scenarios.loader import load_scenario
@@ -518,6 +435,9 @@ def certify(
     from auvtrack.sim.limits import check_memory
 
     sc = load_scenario(scenario)
+    if heave is not None and "depth" not in sc.loops:  # --heave shapes only the depth cascade's certificate
+        _fail(f"--heave/--no-heave: {sc.name} runs no depth loop, so it cannot take effect (got {heave!r})")
+    heave, tf = bool(heave), tf or 0.0
     check_memory(sc.simulation, 1, record=False, what="auvtrack certify")  # before sampling the references
     names = list(controller) if controller else list(sc.compare)
     for name in names:
@@ -809,7 +729,6 @@ def sensitivity(
 
     _check_draw_budget([load_scenario(f"paper/{n}") for n in names], draws)
     from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
-    from rich.table import Table
 
     from auvtrack import sensitivity as sens
     from auvtrack.io import atomic_write_text
@@ -837,107 +756,21 @@ def sensitivity(
                                               command=_command_line())  # fmt: skip
         report_html.write_report(out / report_html.REPORT_NAME, html)
         progress.update(task, description="done")
-    short = {"survives": "ok", "flips": "[red]FLIP[/]", "weakens": "[yellow]weak[/]", "appears": "[cyan]new[/]"}
-    short.update({"diverged": "[bold]DIV[/]", "unstable": "[magenta]UNST[/]", "invalid": "ERR", "n/a": "-"})
-    cols = report.columns()
-    table = Table(title=f"verdict under each open choice ({draws} draws; ok = same verdict as the baseline)")
-    for col in ("experiment", "pair", "baseline verdict", *cols):
-        table.add_column(col, justify="left" if col in ("experiment", "pair", "baseline verdict") else "center")
-    refused = {e.experiment: set(e.refused) for e in report.experiments}
-    previous = None
-    for row in report.table():
-        if previous is not None and row["experiment"] != previous:
-            table.add_section()
-        starred = refused[row["experiment"]] & set(row["pair"].split(" vs "))
-        table.add_row(
-            row["experiment"] if row["experiment"] != previous else "", row["pair"],
-            row["baseline"] + (" *" if starred else ""), *(short.get(row[c], row[c]) for c in cols),
-        )  # fmt: skip
-        previous = row["experiment"]
-    from rich.measure import Measurement
+    from auvtrack.cli_tables import print_sensitivity
 
-    # wide enough for every column (a narrower terminal wraps lines rather than truncating the cells)
-    console.width = max(console.width, Measurement.get(console, console.options.update_width(1000), table).maximum)
-    console.print(table)
-    counts = ", ".join(f"{k} {v}" for k, v in report.summary_counts().items())
-    console.print(f"outcomes: {counts}")
-    console.print("ok survives, FLIP flips, weak weakens, new appears, DIV diverged, UNST unstable (gate), ERR invalid")
-    if any(refused.values()):
-        gated = "; ".join(f"{k}: {', '.join(sorted(v))}" for k, v in refused.items() if v)
-        console.print(f"* a controller of the pair already fails the stability gate in the baseline ({gated})")
+    print_sensitivity(console, report, draws)
     console.print(f"{report.elapsed:.1f} s; results in {out}/ (sensitivity.json, sensitivity.png, report.html)")
-
-
-def _click_exceptions():
-    """The module of typer's click exception classes, whichever click typer runs on (its own copy or click).
-
-    Found through the public ``typer.BadParameter``, so that no private module is named here.
-    """
-    return sys.modules[typer.BadParameter.__module__]
-
-
-def _option_value(opts: list[str], argv: list[str]) -> str | None:
-    """The value typed after one of ``opts`` (``--draws many`` or ``--draws=many``), if any."""
-    for i, token in enumerate(argv):
-        for opt in opts:
-            if token == opt and i + 1 < len(argv):
-                return argv[i + 1]
-            if token.startswith(opt + "="):
-                return token[len(opt) + 1 :]
-    return None
-
-
-def usage_error_line(exc, argv: list[str]) -> str:
-    """One line for a command-line usage error: the option or argument, what is wrong, and the value typed.
-
-    Parameters
-    ----------
-    exc : click.UsageError
-        The parser's error (typer/click would print it as a multi-line panel).
-    argv : list of str
-        The arguments as typed (after the program name).
-    """
-    exceptions = _click_exceptions()
-    param = getattr(exc, "param", None)
-    command = exc.ctx.command_path if exc.ctx is not None else "auvtrack"
-    name = None if param is None else param.opts[0] if param.param_type_name == "option" else param.name.upper()
-    if isinstance(exc, exceptions.MissingParameter) and param is not None:
-        return f"{name}: missing (required; see '{command} --help')"
-    if isinstance(exc, exceptions.BadParameter) and param is not None:
-        reason = " ".join(str(exc.message).split()).rstrip(".")
-        value = _option_value(list(param.opts) + list(param.secondary_opts), argv)
-        return f"{name}: {reason}" + (f" (got {value!r})" if value is not None else "")
-    return " ".join(exc.format_message().split()) + f" (see '{command} --help')"
-
-
-def _flags_shown_as_flags(group) -> None:
-    """Drop the ``<bool>`` type that typer's help prints after every flag (``--float32 <bool>``, ``--help <bool>``).
-
-    A flag takes no value, so its help line must not show one: typer renders a parameter's metavar, and an empty
-    metavar renders nothing.
-    """
-    for command in [group, *getattr(group, "commands", {}).values()]:
-        for param in command.params:
-            if getattr(param, "is_flag", False) or getattr(param, "count", False):
-                param.metavar = ""
-        make_help = command.get_help_option
-
-        def help_option(ctx, make_help=make_help):
-            option = make_help(ctx)
-            if option is not None:
-                option.metavar = ""
-            return option
-
-        command.get_help_option = help_option
 
 
 def main() -> None:
     """Console-script entry point: run the app, turning a user's mistake into one line and exit code 2."""
-    exceptions = _click_exceptions()
+    from auvtrack.cli_usage import click_exceptions, flags_shown_as_flags, usage_error_line
+
+    exceptions = click_exceptions()
     argv = sys.argv[1:]
     try:
         command = typer.main.get_command(app)
-        _flags_shown_as_flags(command)
+        flags_shown_as_flags(command)
         code = command.main(args=argv, prog_name="auvtrack", standalone_mode=False)
         sys.exit(code if isinstance(code, int) else 0)
     except exceptions.NoArgsIsHelpError as exc:  # `auvtrack` alone: the help text, as click prints it

@@ -1,6 +1,6 @@
 """``auvtrack export-fmu``: a scenario's controller (and its vehicle) as FMI 2.0 co-simulation FMUs.
 
-Mounted on the main app by ``app.command(name="export-fmu")(export_fmu)``::
+Mounted on the main app by ``auvtrack.cli._mount_fmu`` (through ``_command``, which adds the compile notice)::
 
     auvtrack export-fmu SCENARIO --controller FAMILY --out DIR [--vehicle/--no-vehicle] [--prefix P]
 

@@ -6,6 +6,8 @@ exit code 2; library code never calls ``sys.exit``.
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
 from typing import Any
 
 
@@ -89,3 +91,38 @@ def from_pydantic(exc: Exception, prefix: str = "", whole: str = "input") -> Con
     extra = f" ({len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
     value = None if not loc or first.get("type") == "missing" else first.get("input")
     return ConfigError(outer or whole, value, msg + extra, whole=not outer)
+
+
+def unknown_name(field: str, name: Any, known: Iterable[str], noun: str = "name") -> ConfigError:
+    """The error for a name that is not one of ``known``: the close matches first (difflib), else the known ones.
+
+    The one "did you mean" of the package: every unknown scenario, campaign, controller, experiment or preset is
+    reported through it, so the suggestion and the wording are the same everywhere.
+
+    Parameters
+    ----------
+    field : str
+        The field or option that holds the name (``"--controller"``, ``"vehicle.preset"``).
+    name : Any
+        What the user wrote.
+    known : iterable of str
+        The valid names.
+    noun : str
+        What a name is, for the message (``"controller"``).
+
+    Returns
+    -------
+    ConfigError
+        To be raised by the caller.
+    """
+    known = sorted(known)
+    close = difflib.get_close_matches(str(name), known, n=3, cutoff=0.6)
+    if not close and isinstance(name, str):  # a case slip (REMUS100) is the commonest typo
+        close = [k for k in known if k.lower() == name.lower()]
+    if close:
+        hint = f"did you mean {' or '.join(repr(c) for c in close)}?"
+    elif len(known) <= 12:
+        hint = f"known: {', '.join(known)}"
+    else:  # a long list on one line helps nobody: say where to look
+        hint = f"{len(known)} are known (`auvtrack list` shows the shipped ones)"
+    return ConfigError(field, name, f"unknown {noun}; {hint}")

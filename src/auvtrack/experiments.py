@@ -114,11 +114,14 @@ class ExperimentOutcome:
     def nrmse(self) -> dict[str, float]:
         """Sum-to-one normalised RMSE (paper-notes section 4) over the controllers the paper compares.
 
-        Those are the keys of the scenario's ``paper_nrmse`` (all compared controllers if it has none).
-        ``PIDpaper`` (the paper's printed gains) is reported beside them but is not one of the three: the fair
-        comparison uses the retuned PID.
+        Those are the keys of the scenario's ``paper_nrmse`` (all compared controllers if it has none), and only
+        when all of them ran: a share over another set of controllers would stand beside the paper's as if it were
+        the same quantity. ``PIDpaper`` (the paper's printed gains) is reported beside them but is not one of the
+        three: the fair comparison uses the retuned PID.
         """
-        names = [k for k in self.scenario.paper_nrmse if k in self.table] or list(self.table)
+        names = list(self.scenario.paper_nrmse) or list(self.table)
+        if not set(names) <= set(self.table):
+            return {}
         rmses = {k: self.table[k]["rmse"] for k in names}
         if not any(v > 0 for v in rmses.values()):  # e.g. a run that ends before its first step: no shares
             return dict.fromkeys(names, float("nan"))

@@ -7,7 +7,6 @@ user's file says; names that become file names must pass :func:`check_file_name`
 
 from __future__ import annotations
 
-import difflib
 import logging
 import os
 import re
@@ -17,9 +16,33 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
-from auvtrack.errors import ConfigError
+from auvtrack.errors import ConfigError, unknown_name
 
 log = logging.getLogger(__name__)
+
+
+def _process_umask() -> int:
+    # os.umask can only be read by setting it: done once, at import, before any thread of ours writes files
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+UMASK = _process_umask()
+
+
+def file_mode(directory: bool = False) -> int:
+    """The permission bits an ordinary new file (or directory) gets under the process's umask (read at import).
+
+    ``mkstemp`` and ``mkdtemp`` create 0600 / 0700 entries; an output renamed into place from one should be
+    readable like any file the user makes.
+
+    Parameters
+    ----------
+    directory : bool
+        For a directory (0777 before the umask) rather than a file (0666).
+    """
+    return (0o777 if directory else 0o666) & ~UMASK
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -44,9 +67,7 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp creates 0600; outputs should be readable like any file
+    os.chmod(tmp_path, file_mode())
     try:
         write(tmp_path)
         os.replace(tmp_path, path)
@@ -138,12 +159,11 @@ def locate_data_file(
     path = Path(source)
     if path.is_file():
         return path
+    if path.is_dir():
+        raise ConfigError(field, str(source), "is a directory, not a file")
     found = packaged(str(source))
     if found is None:
-        names = list(shipped())
-        close = difflib.get_close_matches(str(source), names, n=3, cutoff=0.6)
-        hint = f"did you mean {' or '.join(repr(n) for n in close)}?" if close else f"shipped: {', '.join(names)}"
-        raise ConfigError(field, str(source), f"no such file or shipped {field}; {hint}")
+        raise unknown_name(field, str(source), shipped(), f"file or shipped {field}")
     return found
 
 
@@ -221,12 +241,20 @@ def _nearest_existing(path: Path) -> Path:
     return p
 
 
+def _name_limit(path: Path) -> int:
+    """The longest file name [bytes] on the file system of ``path``'s nearest existing directory (255 if unknown)."""
+    for parent in path.absolute().parents:
+        try:
+            if parent.is_dir():
+                return os.pathconf(parent, "PC_NAME_MAX")
+        except (OSError, ValueError):  # a parent whose own name is too long: keep climbing
+            continue
+    return 255
+
+
 def _check_name_lengths(path: Path, field: str) -> None:
     """Every component of ``path`` fits the file system's name limit (checked first: ``Path.exists`` would raise)."""
-    try:
-        limit = os.pathconf(".", "PC_NAME_MAX")
-    except (OSError, ValueError):
-        limit = 255
+    limit = _name_limit(path)
     for part in path.parts:
         if len(os.fsencode(part)) > limit:
             raise ConfigError(field, str(path), f"a name in the path is longer than the file system's {limit} bytes")
@@ -281,9 +309,8 @@ def check_output_file(path: str | Path, field: str) -> Path:
     Raises
     ------
     ConfigError
-        If ``path`` is a directory, not a file name, or below a file.
-    PermissionError
-        If the file or its nearest existing directory cannot be written.
+        If ``path`` is a directory, not a file name, below a file, has a name longer than the file system allows,
+        or it (or its nearest existing directory) cannot be written.
     """
     path = Path(path)
     _check_name_lengths(path, field)

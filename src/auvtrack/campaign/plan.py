@@ -27,7 +27,7 @@ from auvtrack.campaign.spec import (
 )
 from auvtrack.disturbance.current import Current
 from auvtrack.disturbance.waves import Waves
-from auvtrack.errors import ConfigError
+from auvtrack.errors import ConfigError, unknown_name
 from auvtrack.model.registry import vehicle_model
 from auvtrack.model.remus_params import Remus100Params
 from auvtrack.scenarios.schema import Initial, Scenario
@@ -150,7 +150,7 @@ def build_plan(campaign: Campaign, *, check_stability: bool = True) -> CampaignP
     check_campaign_memory(campaign, scenario)  # before the references of the base runs are sampled
     for name in campaign.controllers:
         if name not in scenario.controllers:
-            raise ConfigError("controllers", name, f"unknown controller; known: {sorted(scenario.controllers)}")
+            raise unknown_name("controllers", name, scenario.controllers, "controller")
     if campaign.vary.waves and not scenario.disturbance.waves.enabled:
         key = next(iter(campaign.vary.waves))
         raise ConfigError(

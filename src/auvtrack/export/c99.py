@@ -32,7 +32,7 @@ import numpy as np
 from auvtrack.control import laws
 from auvtrack.control.laws import CP, CS, CT_FAPID, CT_FLC
 from auvtrack.control.spec import LOOPS, Autopilot, FAPIDSpec, FLCSpec
-from auvtrack.errors import ConfigError
+from auvtrack.errors import ConfigError, unknown_name
 from auvtrack.fuzzy import compiled as fz
 from auvtrack.layout import fields
 from auvtrack.model import actuators as act_mod
@@ -193,7 +193,8 @@ def check_export_memory(sim: Any) -> int:
     from auvtrack.sim.limits import check_memory
 
     every = sim.model_copy(update={"record_every": 1})
-    return check_memory(every, 2, record=True, n_references=2, what="auvtrack export-c (the self-check's two runs)")
+    what = "the export's closed loop (two recorded runs of the scenario)"
+    return check_memory(every, 2, record=True, n_references=2, what=what)
 
 
 def c_identifier(text: str) -> str:
@@ -427,7 +428,7 @@ def build_export(
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     if family not in sc.controllers:
-        raise ConfigError("--controller", family, f"unknown controller; known: {', '.join(sorted(sc.controllers))}")
+        raise unknown_name("--controller", family, sc.controllers, "controller")
     fuzzy_path = _check_fuzzy_path(fuzzy_path, fuzzy_option)
     prefix = check_prefix(prefix if prefix is not None else default_prefix(sc.name, family))
     check_export_memory(sc.simulation)  # before the references (n_steps rows) are sampled

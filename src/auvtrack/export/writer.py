@@ -18,7 +18,7 @@ from typing import Any
 from auvtrack.errors import ConfigError
 from auvtrack.export.c99 import CExport, build_export, check_export_memory, check_prefix, default_prefix
 from auvtrack.export.library import CFLAGS, write_sources
-from auvtrack.io import check_output_dir
+from auvtrack.io import check_output_dir, file_mode
 
 __all__ = ["MARKER", "export_to_dir", "format_footprint", "readme_text", "write_export"]
 
@@ -26,8 +26,7 @@ MARKER = "auvtrack export-c"  # ``generator`` of footprint.json: what makes a di
 
 
 def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", str(out), "not a directory")
+    check_output_dir(out, "--out")  # a directory or one that can be made; then: not someone else's directory
     if out.is_dir() and any(out.iterdir()):
         try:
             previous = json.loads((out / "footprint.json").read_text()).get("generator") == MARKER
@@ -35,7 +34,6 @@ def _check_out(out: Path) -> None:
             previous = False
         if not previous:
             raise ConfigError("--out", str(out), "exists and is not an export-c directory: choose a new or empty one")
-    check_output_dir(out, "--out")
 
 
 def write_export(export: CExport, scenario: Any, out: str | Path) -> dict[str, Any]:
@@ -75,9 +73,7 @@ def write_export(export: CExport, scenario: Any, out: str | Path) -> dict[str, A
     }
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp's 0700 is for the temporary name only
+    os.chmod(tmp, file_mode(directory=True))
     try:
         write_sources(export, tmp)
         (tmp / "README.md").write_text(readme_text(export, report))

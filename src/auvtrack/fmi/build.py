@@ -19,6 +19,7 @@ from pathlib import Path
 
 from auvtrack.errors import ConfigError
 from auvtrack.export.library import CFLAGS, WARNINGS, find_compiler
+from auvtrack.io import file_mode
 
 __all__ = ["FMI2_HEADERS", "build_fmu", "fmi2_headers", "platform_folder"]
 
@@ -124,9 +125,7 @@ def build_fmu(
                     z.write(src / name, f"sources/{name}")
                 for name, text in documentation.items():
                     z.writestr(f"documentation/{name}", text)
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(partial, 0o666 & ~umask)
+            os.chmod(partial, file_mode())
             os.replace(partial, target)
         except BaseException:
             Path(partial).unlink(missing_ok=True)

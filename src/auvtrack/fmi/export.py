@@ -9,6 +9,7 @@ user gives is checked before any work: the output directory, the prefix, the con
 from __future__ import annotations
 
 import hashlib
+import os
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -150,7 +151,7 @@ def export_fmu(
     if prefix is not None:
         check_prefix(prefix, (out,))
         check_prefix(f"{prefix}_vehicle", (out,))
-    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    sc = load_scenario(scenario) if isinstance(scenario, str | os.PathLike) else scenario
     name = prefix if prefix is not None else default_prefix(sc.name, family)
     check_prefix(f"{name}_vehicle", (out,))  # the longer of the two names fits
     if vehicle:

@@ -204,13 +204,13 @@ class Path(Config):
             w0 = self.x0 if self.kind in GRAPH_KINDS else 0.0
             span = max(float(np.max(s, initial=0.0)), 1.0)
             per_w = 1.0 if self.kind in GRAPH_KINDS else 0.5 * self.radius  # at least this many m per unit w
-            n_table = max(2000, math.ceil(50 * span / min(per_w, self.wavelength)))
-            if n_table > MAX_TABLE_POINTS:  # bounded memory: the span covered is too long for the path's scale
-                field = "radius" if self.kind == "lemniscate" else "wavelength"
+            resolution = min(per_w, self.wavelength) if self.kind in GRAPH_KINDS else per_w  # [m per unit of w]
+            n_table = max(2000, math.ceil(50 * span / resolution))
+            if n_table > MAX_TABLE_POINTS:  # bounded memory: the run covers too much of a path of this scale
                 raise ConfigError(
-                    f"reference.path.{field}", getattr(self, field),
-                    f"{span:g} m of a {self.kind} path of this scale needs an arc-length table of {n_table} points "
-                    f"(at most {MAX_TABLE_POINTS}): shorten the run or enlarge the path",
+                    "simulation.duration / reference.path.speed", f"{span:g} m of path",
+                    f"a {self.kind} path's arc-length table over that would hold {n_table} points (at most "
+                    f"{MAX_TABLE_POINTS})" + (": enlarge reference.path.radius" if self.kind == "lemniscate" else ""),
                 )  # fmt: skip
             wt = w0 + np.linspace(0.0, span / per_w, n_table)
             dp = path_points(g, wt)

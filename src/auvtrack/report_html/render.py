@@ -209,7 +209,17 @@ def figure_html(path: str | Path, caption: str = "") -> Markup:
 
 
 def figures_section(figures: Sequence[str | Path], captions: Mapping[str, str] | None = None, note: str = "") -> Markup:
-    """Every figure of ``figures`` in a grid, captioned from ``captions`` (file stem -> text); ``note`` if none."""
+    """Every figure of ``figures`` in a grid, captioned from ``captions`` (file stem -> text); ``note`` if none.
+
+    Parameters
+    ----------
+    figures : sequence of str or Path
+        PNG files, in the order shown.
+    captions : mapping, optional
+        File stem -> caption (default: the file name).
+    note : str
+        Shown instead of the grid when there are no figures.
+    """
     captions = captions or {}
     items = [figure_html(p, captions.get(Path(p).stem, "")) for p in figures]
     return render("figures.html.j2", figures=items, note=note or "No figures were drawn.")

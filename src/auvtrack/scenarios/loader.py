@@ -30,7 +30,7 @@ from typing import Any
 
 from auvtrack.config import CliText, plain
 from auvtrack.control.spec import LOOP_SPECS, LOOPS, loop_type_of, retype_loop
-from auvtrack.errors import ConfigError
+from auvtrack.errors import ConfigError, unknown_name
 from auvtrack.io import locate_data_file, read_toml_file
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.build import scenario_runs
@@ -339,9 +339,28 @@ def load_scenario(source: str | Path, overrides: Mapping[str, Any] | Iterable[st
     Scenario
     """
     data, _ = read_anchored(source)
-    scenario = scenario_from_dict(apply_overrides(resolve_extends(data), overrides))
+    base = resolve_extends(data)
+    _check_override_families(base, overrides)
+    scenario = scenario_from_dict(apply_overrides(base, overrides))
     check_overrides_take_effect(scenario, overrides)
     return scenario
+
+
+def _check_override_families(data: Mapping[str, Any], overrides: Mapping[str, Any] | Iterable[str] | None) -> None:
+    """An override of ``controllers.NAME.*`` names a family of the scenario or its library, or it adds one.
+
+    A new family is added by giving its loop a type (``controllers.NEW.speed.type = "PID"``); any other key of an
+    unknown family is a misspelt name (``controllers.PIDD.speed.kp``), refused with the close matches.
+    """
+    items = _override_items(overrides)
+    if not any(k.startswith("controllers.") for k, _ in items):
+        return
+    known = set(merge_controller_library(data).get("controllers", {}))
+    added = {k.split(".")[1] for k, _ in items if k.startswith("controllers.") and k.endswith(".type")}
+    for key, _ in items:
+        parts = key.split(".")
+        if len(parts) >= 3 and parts[0] == "controllers" and parts[1] not in known | added:
+            raise unknown_name(f"{parts[0]}.{parts[1]}", parts[1], known, "controller")
 
 
 def _override_items(overrides: Mapping[str, Any] | Iterable[str] | None) -> list[tuple[str, Any]]:

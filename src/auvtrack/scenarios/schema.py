@@ -10,7 +10,6 @@ compared loops differ between the controllers of one experiment.
 
 from __future__ import annotations
 
-import difflib
 import math
 from typing import Literal, get_args
 
@@ -21,7 +20,7 @@ from auvtrack.config import Config, plain
 from auvtrack.control.spec import LOOPS, Autopilot, LoopSpec, OffSpec
 from auvtrack.disturbance.config import Disturbance
 from auvtrack.disturbance.waves import Waves
-from auvtrack.errors import ConfigError
+from auvtrack.errors import ConfigError, unknown_name
 from auvtrack.guidance.config import Guidance
 from auvtrack.guidance.paths import Path
 from auvtrack.guidance.profiles import Profile
@@ -252,9 +251,7 @@ class Scenario(Config):
             preset = vehicle.get("preset", "paper") if isinstance(vehicle, dict) else getattr(vehicle, "preset", "")
             presets = get_args(VehicleSpec.model_fields["preset"].annotation)
             if preset not in presets:  # before the actuators are read as some vehicle's: blame the preset
-                close = difflib.get_close_matches(str(preset).lower(), presets, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                raise ConfigError("vehicle.preset", plain(preset), f"must be one of {', '.join(presets)}{hint}")
+                raise unknown_name("vehicle.preset", plain(preset), presets, "preset")
             kind = FinActuatorConfig if preset == "remus100" else ActuatorConfig
             raw = data.get("actuators", {})
             if isinstance(raw, dict):
@@ -318,7 +315,7 @@ class Scenario(Config):
     def autopilot(self, family: str) -> Autopilot:
         """The autopilot of controller family ``family`` in this scenario (see module doc)."""
         if family not in self.controllers:
-            raise ConfigError("controller", family, f"unknown controller; known: {sorted(self.controllers)}")
+            raise unknown_name("controller", family, self.controllers, "controller")
         fam, base = self.controllers[family], self.controllers["PID"]
         loops: dict[str, LoopSpec] = {}
         for loop in LOOPS:

@@ -34,7 +34,7 @@ def max_memory_gb() -> float:
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise ConfigError(ENV_VAR, raw, "must be a positive number of GiB")
+        raise ConfigError(ENV_VAR, raw, "must be a finite, positive number of GiB")
     return value
 
 
