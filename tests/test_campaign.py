@@ -272,8 +272,12 @@ def test_diverging_and_invalid_runs_are_recorded_and_never_stop_the_campaign(tmp
     assert bad["failed"].all() and bad["error"].str.contains("tau_u_max").all() and bad["rms_e_speed"].isna().all()
     r = report(tmp_path / "d", figures=False)
     pid_stats = r["summary"]["controllers"]["PID"]
-    assert pid_stats["failed"] == int(pid["failed"].sum())
-    assert pid_stats["failure_rate"] == pytest.approx(pid["failed"].mean())
+    # the summary counts every failure of auvtrack.failures (a run that saturates or loses the path, not only the
+    # diverged and invalid rows, whose metrics are missing: the row's `failed`)
+    failed = pid["failed"] | (pid["failure"] != "")
+    assert failed.sum() > pid["failed"].sum()  # here a perturbed heading gain saturates the rudder without diverging
+    assert pid_stats["failed"] == int(failed.sum())
+    assert pid_stats["failure_rate"] == pytest.approx(failed.mean())
 
 
 # ------------------------------------------------------------------ report

@@ -412,7 +412,8 @@ def test_every_shipped_scenario_and_campaign_still_loads(cli):
 
     code, stdout, err = cli("list")
     assert code == 0 and err == ""
-    assert len(stdout.strip().splitlines()) == len(shipped_scenarios()) >= 6
+    listed = set(stdout.split())
+    assert set(shipped_scenarios()) <= listed and set(shipped_campaigns()) <= listed and len(shipped_scenarios()) >= 6
     for name in shipped_campaigns():
         assert build_plan(load_campaign(name), check_stability=False).campaign.runs >= 1
 

@@ -163,7 +163,8 @@ def locate_data_file(
         raise ConfigError(field, str(source), "is a directory, not a file")
     found = packaged(str(source))
     if found is None:
-        raise unknown_name(field, str(source), shipped(), f"file or shipped {field}")
+        unknown = unknown_name(field, str(source), shipped(), f"shipped {field}")
+        raise ConfigError(field, str(source), f"no such file, and {unknown.reason}")
     return found
 
 
