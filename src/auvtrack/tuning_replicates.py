@@ -34,12 +34,11 @@ any work. Infinite gain bounds are written as ``Infinity`` (Python's JSON).
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -391,6 +390,8 @@ def tune_replicates(
             on_stage(stage, len(reused) + len(computed), len(stages))
 
     overrides_json = json.dumps(overrides or {}, sort_keys=True)
+    from auvtrack.campaign.runner import dask_client
+
     with dask_client(client, scheduler, dask_local, bool(pending)) as dask:
         if dask is None:
             for s in pending:
@@ -418,49 +419,6 @@ def _run_dask(client, vehicle, pending, deps, records, budget, overrides_json, s
             done(stage_of[fut.key], fut.result())
     finally:
         client.cancel([f for f in futures.values() if not f.done()])
-
-
-@contextlib.contextmanager
-def dask_client(
-    client: Any = None, scheduler: str | None = None, dask_local: int | None = None, needed: bool = True
-) -> Iterator[Any]:
-    """The Dask client to run on: ``client``, or one for ``scheduler`` or a loopback cluster of ``dask_local``.
-
-    Yields None (run in this process) when none is given or not ``needed``; closes only what it opened.
-
-    Parameters
-    ----------
-    client : dask.distributed.Client, optional
-        An existing client (yielded as is).
-    scheduler : str, optional
-        Address of an existing dask.distributed scheduler.
-    dask_local : int, optional
-        Worker processes of a loopback LocalCluster (:func:`auvtrack.campaign.runner.local_cluster`).
-    needed : bool
-        Whether there is work to run (no cluster is started for none).
-    """
-    if client is not None or not needed or (scheduler is None and dask_local is None):
-        yield client
-        return
-    from dask.distributed import Client
-
-    from auvtrack.campaign.runner import local_cluster
-
-    cluster = None
-    if scheduler is not None:
-        try:
-            own = Client(scheduler, timeout="20s")
-        except Exception as exc:  # any failure to connect is the address's
-            raise ConfigError("--scheduler", scheduler, f"cannot connect: {exc or type(exc).__name__}") from None
-    else:
-        cluster = local_cluster(int(dask_local))
-        own = Client(cluster)
-    try:
-        yield own
-    finally:
-        own.close()
-        if cluster is not None:
-            cluster.close()
 
 
 @dataclass(frozen=True)

@@ -240,15 +240,29 @@ def run_campaign(
     existing = check_directory(out, plan)  # nothing is written before every check (and the cluster) passed
     done = existing or set()
     pending = [k for k in range(campaign.n_chunks) if k not in done]
-    with _cluster(client, scheduler, dask_local, bool(pending)) as dask_client:
+    with dask_client(client, scheduler, dask_local, bool(pending)) as connected:
         if existing is None:
             create_directory(out, plan)
-        return _run_pending(plan, out, done, pending, dask_client, progress, on_chunk, console)
+        return _run_pending(plan, out, done, pending, connected, progress, on_chunk, console)
 
 
 @contextlib.contextmanager
-def _cluster(client: Any, scheduler: str | None, dask_local: int | None, needed: bool):
-    """The Dask client to run on (None: run here), connected before the campaign directory is touched."""
+def dask_client(client: Any, scheduler: str | None, dask_local: int | None, needed: bool):
+    """The Dask client to run on (None: run here), connected before any output is touched; closed afterwards.
+
+    Shared by the campaigns and the replicated tuning (:mod:`auvtrack.tuning_replicates`).
+
+    Parameters
+    ----------
+    client : dask.distributed.Client, optional
+        A client the caller already holds (used as is, not closed).
+    scheduler : str, optional
+        Address of an existing dask.distributed scheduler (``tcp://HOST:PORT``).
+    dask_local : int, optional
+        Worker processes of a loopback LocalCluster (:func:`local_cluster`).
+    needed : bool
+        Whether there is work to run (no cluster is started for none).
+    """
     if client is not None or not needed or (scheduler is None and dask_local is None):
         yield client
         return
