@@ -126,7 +126,7 @@ def _summary(names=("PID", "FLC")) -> dict:
     return {
         "version": "9.9.9",
         "config": {"hash": "ab" * 32, "n_draws": 4, "seed": 9, "scenarios": {"depth": {"hash": "cd" * 32}}},
-        "experiments": [{"name": "depth", "section": "5.2", "metric": "depth", "controllers": ctrl,
+        "experiments": [{"name": "depth", "section": "5.2", "metric": "depth", "unit": "m", "controllers": ctrl,
                          "paper": {names[1]: 0.333}, "paper_tau": {names[0]: 5.0}, "paper_tau_kind": "tau63",
                          "draws": draws}],
     }  # fmt: skip

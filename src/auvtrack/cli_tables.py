@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from auvtrack.experiments import UNITS
+
 
 def results_table(outcomes):
     """The results table, with only the columns that what was run can fill (``outcomes``: ExperimentOutcome list).
@@ -22,7 +24,7 @@ def results_table(outcomes):
 
     def cells(o, name: str, row) -> dict[str, str]:
         sc = o.scenario
-        unit = {"speed": "m/s", "heading": "rad"}.get(sc.metric, "m")
+        unit = UNITS.get(sc.metric, "m")
         tau, paper_tau = row.get(tau_key(sc)), sc.paper_tau.get(name)
         tau_kind = "eff" if tau_key(sc) == "tau_effective" else "tau63"
         nrmse = row.get("nrmse")

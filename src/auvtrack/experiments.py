@@ -39,6 +39,7 @@ log = logging.getLogger(__name__)
 
 # the reference whose steps define the time constants, per metric
 STEP_CHANNEL = {"speed": ("u", "u_ref"), "depth": ("z", "z_ref")}
+UNITS = {"speed": "m/s", "heading": "rad"}  # of a tracked error (every other one is in metres): the one definition
 
 
 def run_step_metrics(result: Result, metric: str, sample_time: float) -> dict[str, Any] | None:
@@ -220,6 +221,7 @@ def experiment_summary(outcome: ExperimentOutcome) -> dict[str, Any]:
             "name": sc.name,
             "section": sc.paper_section,
             "metric": sc.metric,
+            "unit": UNITS.get(sc.metric, "m"),
             "controllers": controllers,
             "paper": dict(sc.paper_nrmse),
             "paper_tau": dict(sc.paper_tau),
@@ -284,9 +286,6 @@ def summary_json(outcomes: list[ExperimentOutcome]) -> dict[str, Any]:
         "config": config_summary([o.scenario for o in outcomes], n_draws, seed),
         "experiments": [experiment_summary(o) for o in outcomes],
     }
-
-
-UNITS = {"speed": "m/s", "heading": "rad"}  # of a tracked error; every other metric is in metres
 
 
 def verdict_markdown(outcomes: list[ExperimentOutcome]) -> str:

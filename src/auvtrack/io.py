@@ -242,20 +242,33 @@ def _nearest_existing(path: Path) -> Path:
     return p
 
 
-def _name_limit(path: Path) -> int:
-    """The longest file name [bytes] on the file system of ``path``'s nearest existing directory (255 if unknown)."""
-    for parent in path.absolute().parents:
+NAME_MAX_DEFAULT = 255  # bytes of a file name where the file system does not say (POSIX's usual NAME_MAX)
+
+
+def name_limit(directory: str | Path) -> int:
+    """The longest file name [bytes] a file in ``directory`` may have.
+
+    Its file system's, or its nearest existing parent's when it does not exist yet (:data:`NAME_MAX_DEFAULT` where
+    the file system does not say).
+
+    Parameters
+    ----------
+    directory : str or Path
+        Where the file would be written.
+    """
+    here = Path(directory).absolute()
+    for candidate in (here, *here.parents):
         try:
-            if parent.is_dir():
-                return os.pathconf(parent, "PC_NAME_MAX")
-        except (OSError, ValueError):  # a parent whose own name is too long: keep climbing
+            if candidate.is_dir():
+                return int(os.pathconf(candidate, "PC_NAME_MAX"))
+        except (OSError, ValueError, AttributeError):  # a name too long itself, or no pathconf: keep climbing
             continue
-    return 255
+    return NAME_MAX_DEFAULT
 
 
 def _check_name_lengths(path: Path, field: str) -> None:
     """Every component of ``path`` fits the file system's name limit (checked first: ``Path.exists`` would raise)."""
-    limit = _name_limit(path)
+    limit = name_limit(path.parent)
     for part in path.parts:
         if len(os.fsencode(part)) > limit:
             raise ConfigError(field, str(path), f"a name in the path is longer than the file system's {limit} bytes")

@@ -34,6 +34,7 @@ from auvtrack.control.laws import CP, CS, CT_FAPID, CT_FLC
 from auvtrack.control.spec import LOOPS, Autopilot, FAPIDSpec, FLCSpec
 from auvtrack.errors import ConfigError, unknown_name
 from auvtrack.fuzzy import compiled as fz
+from auvtrack.io import name_limit
 from auvtrack.layout import fields
 from auvtrack.model import actuators as act_mod
 from auvtrack.model.actuators import ACT, PLANE_DIRECT
@@ -56,7 +57,6 @@ FAMILIES_EXPORTED = ("PID", "FAPID", "FLC")
 #: one path.
 FUZZY_PATHS = ("scenario", "table", "exact")
 
-NAME_MAX_DEFAULT = 255  # bytes of a file name where the file system does not say (POSIX's usual NAME_MAX)
 
 # What each loop reads and writes, in the kernel's terms (auvtrack.sim.kernel): measurement fields (name, unit,
 # description) and command fields.
@@ -103,27 +103,13 @@ def _command_fields(loops: Sequence[str], a: np.ndarray) -> list[tuple[str, str,
     return [f for lp in loops for f in (_FIN_OUT.get(lp) if fins and lp in _FIN_OUT else _LOOP_IO[lp]["out"])]
 
 
-def _name_max(directory: Any) -> int:
-    """The longest file name [bytes] the file system of ``directory`` (or its nearest existing parent) takes."""
-    import os
-    from pathlib import Path
-
-    base = Path(directory)
-    while not base.exists() and base != base.parent:
-        base = base.parent
-    try:
-        return int(os.pathconf(base, "PC_NAME_MAX"))
-    except (OSError, ValueError, AttributeError):  # no pathconf, or the file system does not say
-        return NAME_MAX_DEFAULT
-
-
 def check_prefix(prefix: str, directories: Sequence[Any] = ()) -> str:
     """Refuse (:class:`~auvtrack.errors.ConfigError` naming ``--prefix``) a prefix that cannot name the export.
 
     It must be a C identifier in lower case (:func:`c_identifier` leaves it unchanged), and the longest file name
     an export makes of it, ``lib<prefix>.so`` (the shared library of the self-check; the written files are
     ``<prefix>.h`` and ``<prefix>.c``), must fit the file-name limit of every directory in ``directories``
-    (``os.pathconf(dir, "PC_NAME_MAX")``, else :data:`NAME_MAX_DEFAULT`) and of the temporary directory the
+    (:func:`auvtrack.io.name_limit`) and of the temporary directory the
     self-check builds in.
 
     Parameters
@@ -145,7 +131,7 @@ def check_prefix(prefix: str, directories: Sequence[Any] = ()) -> str:
         raise ConfigError("--prefix", prefix, f"must be a C identifier in lower case{hint}")
     longest = len(f"lib{prefix}.so".encode())
     for d in (*directories, tempfile.gettempdir()):
-        limit = _name_max(d)
+        limit = name_limit(d)
         if longest > limit:
             raise ConfigError(
                 "--prefix", prefix,

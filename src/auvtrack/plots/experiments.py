@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from auvtrack.experiments import ExperimentOutcome
+from auvtrack.experiments import UNITS, ExperimentOutcome
 from auvtrack.figures import columns_of, decimate_path, decimate_series
 
 _COLORS = {"PIDpaper": "tab:gray", "PID": "tab:blue", "FLC": "tab:green", "FAPID": "tab:red", "DFFL": "tab:purple"}
@@ -218,7 +218,7 @@ def plot_pareto(outcomes: list[ExperimentOutcome]) -> Figure:
     fig = Figure(figsize=(4.2 * cols, 3.4 * rows), layout="constrained")
     for k, o in enumerate(shown):
         ax = fig.add_subplot(rows, cols, k + 1)
-        unit = {"speed": "m/s", "heading": "rad"}.get(o.scenario.metric, "m")
+        unit = UNITS.get(o.scenario.metric, "m")
         for name, (mean, lo, hi) in o.draws.intervals.items():
             activity = float(np.mean(o.draws.activity[name]))
             ax.errorbar([activity], [mean], yerr=[[mean - lo], [hi - mean]], fmt="o", color=_color(name), capsize=3,

@@ -13,7 +13,6 @@ from auvtrack.report_html.render import figures_section, page, render, table
 
 __all__ = ["FIGURE_CAPTIONS", "PANELS", "reproduce_report"]
 
-_UNITS = {"speed": "m/s", "heading": "rad"}
 
 # what an experiment's figure shows, by the experiment's metric (after the scenario's description the caller gives)
 PANELS = {
@@ -100,7 +99,7 @@ def reproduce_report(
     ]
     rows, classes = [], []
     for i, e in enumerate(exps):
-        unit = _UNITS.get(e["metric"], "m")
+        unit = e["unit"]  # the summary carries it (auvtrack.experiments.UNITS)
         tau_key = "tau_effective" if e.get("paper_tau_kind") == "effective" else "tau63"
         for j, (name, row) in enumerate(e["controllers"].items()):
             dr = (e.get("draws") or {}).get("controllers", {})
