@@ -304,16 +304,16 @@ def test_flc_slope_box_contains_every_equivalent_gain(path):
         assert min(corners) - 1e-9 <= df <= max(corners) + 1e-9
 
 
-def test_gate_reports_flc_evidence(plant):
+def test_gate_reports_the_flc_slope_sector(plant):
     ap = Autopilot(speed=DFFLSpec(k1=1.5), heading=FLCSpec(ku=800, ke=3, kec=3, flc_mode="absolute"))
     report = gate(ap, plant, ActuatorConfig(), sample_time=0.05, speed=U0)
-    ev = report.flc_evidence["heading"]
+    ev = report.flc_sectors["heading"]
     assert len(ev.vertex_radii) == 4
     assert ev.stable == (max(ev.vertex_radii) < 1.0)
-    assert report.methods["heading"] == "FLC local linearisation"
+    assert report.methods["heading"] == "FLC slope sector on the operating envelope"
     d = report.to_dict()
-    assert d["flc_evidence"]["heading"]["fe_range"] == list(ev.fe_range)
-    assert "FLC heading slope box" in report.summary()
+    assert d["flc_sectors"]["heading"]["fe_range"] == list(ev.fe_range)
+    assert "FLC heading slope sector" in report.summary()
 
 
 # --------------------------------------------------------------------------------------------------- 4. FAPID
@@ -323,8 +323,8 @@ def test_fapid_worst_vertex_is_no_better_than_the_centre(plant):
     boxed = centre.model_copy(update={"depth": FAPIDSpec(kp=2.0, ki=0.1, kd=1.0, dkp=1.0, dki=0.05, dkd=0.5)})
     at_centre = gate(centre, plant, ActuatorConfig(), sample_time=ts, speed=U0)
     over_box = gate(boxed, plant, ActuatorConfig(), sample_time=ts, speed=U0)
-    assert over_box.n_vertices == 8 and at_centre.n_vertices == 1
-    assert over_box.methods["depth"] == "FAPID frozen-gain vertices"
+    assert over_box.n_vertices > 8 and at_centre.n_vertices == 1  # the hull of the reachable gains
+    assert over_box.methods["depth"] == "FAPID reachable gains (hull vertices)"
     assert over_box.spectral_radius >= at_centre.spectral_radius
     for loop in ("pitch",):
         assert over_box.margins[loop].ms >= at_centre.margins[loop].ms
@@ -332,26 +332,27 @@ def test_fapid_worst_vertex_is_no_better_than_the_centre(plant):
     assert set(over_box.worst_vertex) == {"depth"}
 
 
-def test_fapid_box_with_one_unstable_vertex_fails(plant):
+def test_fapid_with_one_unstable_reachable_vertex_fails(plant):
     act = ActuatorConfig(tau_r_lag=0.2)
     ts = 0.05
-    k0, dk = (700.0, 35.0, 550.0), (300.0, 15.0, 250.0)
+    k0, dk = (700.0, 35.0, 550.0), (400.0, 20.0, 350.0)
     centre = gate(Autopilot(heading=PIDSpec(kp=k0[0], ki=k0[1], kd=k0[2])), plant, act,
                   sample_time=ts, speed=U0)  # fmt: skip
     assert centre.stable
-    # the upper corner alone is unstable
-    corner = discrete_closed_loop(Autopilot(heading=PIDSpec(kp=1000, ki=50, kd=800)), plant, act,
-                                  sample_time=ts, speed=U0)  # fmt: skip
-    assert corner.spectral_radius > 1
     spec = FAPIDSpec(kp=k0[0], ki=k0[1], kd=k0[2], dkp=dk[0], dki=dk[1], dkd=dk[2])
     report = gate(Autopilot(heading=spec), plant, act, sample_time=ts, speed=U0)
     assert not report.stable and not report.passed
-    assert report.worst_vertex["heading"] == (1000.0, 50.0, 800.0)
-    assert report.spectral_radius == pytest.approx(corner.spectral_radius, rel=1e-12)
-    # shrinking the box with gain bounds that exclude the unstable corner makes it pass the stability test
+    kp, ki, kd = report.worst_vertex["heading"]
+    # the worst vertex, frozen as a PID, is the unstable closed loop the report names
+    worst = discrete_closed_loop(Autopilot(heading=PIDSpec(kp=kp, ki=ki, kd=kd)), plant, act,
+                                 sample_time=ts, speed=U0)  # fmt: skip
+    assert worst.spectral_radius > 1
+    assert report.spectral_radius == pytest.approx(worst.spectral_radius, rel=1e-12)
+    # gain bounds that exclude it make it pass the stability test (gated over the projected box)
     bounds = GainBounds(kp=(0.0, 800.0), ki=(0.0, 40.0), kd=(0.0, 600.0))
     safe = FAPIDSpec(kp=k0[0], ki=k0[1], kd=k0[2], dkp=dk[0], dki=dk[1], dkd=dk[2], gain_bounds=bounds)
-    assert gate(Autopilot(heading=safe), plant, act, sample_time=ts, speed=U0).stable
+    bounded = gate(Autopilot(heading=safe), plant, act, sample_time=ts, speed=U0)
+    assert bounded.stable and bounded.methods["heading"] == "FAPID reachable gains (box: the projection binds)"
 
 
 # ------------------------------------------------------------------------------------------------ 5. physics

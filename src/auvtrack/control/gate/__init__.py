@@ -33,15 +33,19 @@ below 1 is a gain-reduction margin), the phase margin the smallest in magnitude 
 Families:
 
 ``PID``
-    exact; FAPID gains frozen at every vertex of the reachable box (``CP.kp_lo`` ... ``CP.kd_hi``), all
-    combinations over the FAPID loops: **frozen-gain vertex evidence** (the discrete stability conditions are
-    not multi-affine in the gains, so the vertices do not prove the box, and frozen gains say nothing about fast
-    scheduling).
+    exact.
+``FAPID``
+    frozen gains at every vertex of the convex hull of the gains its rule base can reach (the table nodes' gain
+    vectors: the bilinear table makes every reachable gain a convex combination of them), combined over the
+    FAPID loops block by block; where the kernel's projection box clips a node, the box of the projected gains.
+    **Frozen-gain vertex evidence**: the discrete stability conditions are not multi-affine in the gains, so the
+    vertices do not prove the set, and frozen gains say nothing about fast scheduling.
 ``FLC``
-    the local linearisation ``f ~ fe en + fec ecn`` at the origin (central differences of the compiled
-    inference, on the path the loop uses) makes it a PD (absolute) or an incremental PI law; the slope box (the
-    ranges of df/den and df/decn over the input universe) contains the FLC's equivalent gains (mean-value
-    theorem), and its vertices are checked and reported as evidence, not as a gate.
+    frozen slopes at the corners of its slope sector on the operating envelope: the ranges of df/den and
+    df/decn over the part of the input universe that the loop's envelope (:mod:`~auvtrack.control.gate.envelope`)
+    maps into contain its equivalent gains there (mean-value theorem), so it is gated as a PD (absolute) or
+    incremental PI law at those four corners, under the same stability and Ms standard. An absolute FLC's
+    command reach (``ku max |f|``) below the loop's command limit is reported.
 ``DFFL``
     the Jacobian of the compiled law at trim: a static state feedback (plus the reference-rate filters of the
     pitch reference when the depth loop drives it).
@@ -49,8 +53,9 @@ Families:
 Modules (every name other code uses is re-exported here, so ``from auvtrack.control.gate import ...`` is the API):
 
 * :mod:`~auvtrack.control.gate._common`: the plant states kept, the actuator loops, the packed rows' indices;
-* :mod:`~auvtrack.control.gate.blocks`: the decoupled blocks of the loops and the FAPID frozen-gain vertices;
-* :mod:`~auvtrack.control.gate.flc`: the FLC's local linearisation and its slope box;
+* :mod:`~auvtrack.control.gate.blocks`: the decoupled blocks of the loops, the FAPID reachable gains, the points;
+* :mod:`~auvtrack.control.gate.envelope`: the operating envelope the FLC is gated over;
+* :mod:`~auvtrack.control.gate.flc`: the FLC's local linearisation, its slope sector and command reach;
 * :mod:`~auvtrack.control.gate.margins`: one loop broken at its actuator, its frequency response and margins;
 * :mod:`~auvtrack.control.gate.closed_loop`: :class:`ClosedLoop`, the linear discrete closed loop;
 * :mod:`~auvtrack.control.gate.discretise`: :func:`discrete_closed_loop`, the loop assembled as the kernel runs it;
@@ -63,12 +68,14 @@ from auvtrack.control.gate._common import ACTUATOR_LOOPS, PLANT_STATES
 from auvtrack.control.gate.blocks import BLOCK_LOOPS as BLOCK_LOOPS
 from auvtrack.control.gate.closed_loop import ClosedLoop
 from auvtrack.control.gate.discretise import discrete_closed_loop
-from auvtrack.control.gate.flc import FlcSlopeBox, flc_linearisation, flc_slope_box
+from auvtrack.control.gate.envelope import OPERATING_ENVELOPE
+from auvtrack.control.gate.flc import FlcSlopeBox, flc_command_reach, flc_linearisation, flc_slope_box
 from auvtrack.control.gate.margins import LoopMargins, OpenLoop, loop_margins
 from auvtrack.control.gate.report import GateReport, gate
 
 __all__ = [
     "ACTUATOR_LOOPS",
+    "OPERATING_ENVELOPE",
     "PLANT_STATES",
     "ClosedLoop",
     "FlcSlopeBox",
@@ -76,6 +83,7 @@ __all__ = [
     "LoopMargins",
     "OpenLoop",
     "discrete_closed_loop",
+    "flc_command_reach",
     "flc_linearisation",
     "flc_slope_box",
     "gate",

@@ -66,24 +66,37 @@ class ClosedLoop:
     dropped_modes: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _start: dict[str, Any] = field(default_factory=dict, repr=False)
 
-    def unstable_blocks(self) -> tuple[str, ...]:
-        """The decoupled blocks that hold an eigenvalue on or outside the unit circle.
+    def _mode_blocks(self) -> tuple[np.ndarray, list[str]]:
+        """Eigenvalues and, for each, the block with the largest participation in its mode.
 
         Blocks: ``"speed"``; ``"depth"`` (heave, pitch and the depth/pitch loops); ``"heading"``. For the paper's
         vehicle they do not interact in the linearisation about straight, level flight, so a mode has (numerically)
-        nothing outside its block; the REMUS 100 couples them (the CG below the CO, the propeller's torque). The
-        culprit is the block with the largest participation in the mode, ``|w_k v_k|`` (left and right
-        eigenvectors): unlike the eigenvector alone it does not depend on the states' units (rpm against rad).
+        nothing outside its block; the REMUS 100 couples them (the CG below the CO, the propeller's torque). A
+        mode's block is the one with the largest participation ``|w_k v_k|`` (left and right eigenvectors): unlike
+        the eigenvector alone it does not depend on the states' units (rpm against rad).
         """
         lam, left, right = scipy.linalg.eig(self.a, left=True, right=True)
-        found = []
-        for i in np.nonzero(np.abs(lam) >= 1.0)[0]:
+        blocks = []
+        for i in range(lam.size):
             share: dict[str, float] = {}
             for name, x in zip(self.state_names, np.abs(left[:, i].conj() * right[:, i]), strict=True):
                 block = _BLOCK_OF_STATE.get(name) or _BLOCK_OF_STATE.get(name.split(".")[0], "other")
                 share[block] = share.get(block, 0.0) + float(x)
-            found.append(max(share, key=share.__getitem__))
-        return tuple(dict.fromkeys(found))
+            blocks.append(max(share, key=share.__getitem__))
+        return lam, blocks
+
+    def unstable_blocks(self) -> tuple[str, ...]:
+        """The decoupled blocks that hold an eigenvalue on or outside the unit circle (see :meth:`block_radius`)."""
+        lam, blocks = self._mode_blocks()
+        return tuple(dict.fromkeys(b for z, b in zip(lam, blocks, strict=True) if abs(z) >= 1.0))
+
+    def block_radius(self, block: str) -> float:
+        """Largest eigenvalue modulus of the modes of one block (``"speed"``, ``"depth"`` or ``"heading"``).
+
+        A mode belongs to the block with the largest participation in it; 0 when the block has no mode.
+        """
+        lam, blocks = self._mode_blocks()
+        return float(max((abs(z) for z, b in zip(lam, blocks, strict=True) if b == block), default=0.0))
 
     def eigenvalues(self) -> np.ndarray:
         """Closed-loop eigenvalues (z-plane)."""
