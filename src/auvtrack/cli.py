@@ -170,6 +170,9 @@ def reproduce(
     draws: Annotated[
         int, typer.Option("--draws", help="Seeded draws per experiment for the intervals and verdicts (0: none).")
     ] = 24,
+    stress: Annotated[
+        bool, typer.Option("--stress/--no-stress", help="Also run the stress set (needs draws; auvtrack.stress).")
+    ] = True,
 ) -> None:
     """Run the paper's six experiments with all their controllers and compare with the paper.
     \f
@@ -187,10 +190,14 @@ def reproduce(
         Time-series format.
     draws : int
         Seeded draws per experiment for the intervals and verdicts (0: none, else >= 2).
+    stress : bool
+        Also run the stress set (:mod:`auvtrack.stress`, its own draws); refused with ``--draws 0`` unless
+        ``--no-stress`` is given, since it has no meaning without draws.
     """
     _check_outputs(out, json_file)
     if draws == 1 or draws < 0:
         _fail(f"--draws: must be 0 or >= 2 (got {draws})")
+    stress = stress and draws > 0  # --draws 0 is the quick nominal reproduction: no intervals, no stress set
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)
@@ -213,7 +220,7 @@ def reproduce(
         console, TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(),
     ) as progress, _figure_writer(figures, len(scenarios) + 4) as writer:  # fmt: skip
-        task = progress.add_task("compiling / simulating", total=len(scenarios))
+        task = progress.add_task("compiling / simulating", total=len(scenarios) + int(stress))
         if writer is not None:  # figures are written by worker processes while the experiments run
             _submit_static_figures(writer, fig_dir)
         for sc in scenarios:
@@ -222,14 +229,24 @@ def reproduce(
             if writer is not None:
                 _submit_experiment_figure(writer, outcomes[-1], fig_dir)
             progress.advance(task)
+        summary = summary_json(outcomes)
         if writer is not None and any(o.draws is not None for o in outcomes):
             from auvtrack.plots.experiments import plot_pareto
 
             writer.submit(plot_pareto(outcomes), fig_dir / "pareto.png")
+            if "suite" in summary:
+                from auvtrack.plots.suite import plot_suite_profiles
+
+                writer.submit(plot_suite_profiles(summary["suite"]), fig_dir / "performance_profiles.png")
+        if stress:
+            from auvtrack.stress import run_stress
+
+            rows = run_stress(progress=lambda k, n, label: progress.update(task, description=label))
+            summary["stress"] = [r.to_dict() for r in rows]
+            progress.advance(task)
         progress.update(task, description="writing results")
         for o in outcomes:
             _write_runs(o, out / "runs", fmt)
-        summary = summary_json(outcomes)
         from auvtrack.io import atomic_write_text
 
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
@@ -246,6 +263,16 @@ def reproduce(
     console.print(results_table(outcomes))
     if draws:
         console.print(verdict_table(outcomes))
+    if "suite" in summary:
+        from auvtrack.suite_report import suite_markdown
+
+        console.print("Across the experiments (normalised score: the tuned PID's mean RMSE / the run's):")
+        console.print(suite_markdown(summary["suite"]), markup=False)
+    if "stress" in summary:
+        from auvtrack.stress import StressRow, stress_markdown
+
+        console.print("Stress set (off design, reported apart from the verdicts):")
+        console.print(stress_markdown([StressRow.from_dict(r) for r in summary["stress"]]), markup=False)
     console.print(f"results in {out}/ (summary.json, report.html, runs/, figures/)")
 
 
@@ -544,9 +571,6 @@ def tune(
     if any(v is not None for v in (replicates, budget, out, dask_local, scheduler)):
         from auvtrack import tuning_replicates as tr
 
-        if write:
-            _fail("--write: not with replicated tuning yet (writing every replicate into the library is a later "
-                  "step); `auvtrack tune --write` alone rewrites the shipped protocol's values")  # fmt: skip
         checks = (("--replicates", replicates, 1), ("--budget", budget, 1), ("--dask-local", dask_local, 1))
         for name, value, least in checks:
             if value is not None and value < least:
@@ -580,6 +604,11 @@ def tune(
             )  # fmt: skip
         typer.echo(tr.format_spread(result.spread()))
         typer.echo(f"{len(result.computed)} stages tuned, {len(result.reused)} reused, in {out}/")
+        if write:
+            path = _library_path(suite)
+            tuning.write_tuned(tr.tune_results(result.records.values()), path, suite.baseline, budget=each,
+                               replicates=n_rep)  # fmt: skip
+            typer.echo(f"wrote {path} (replicate k >= 1 of a family as <family>_r<k>)")
         return
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 
@@ -593,11 +622,16 @@ def tune(
     text = tuning.tuned_section(results, suite.baseline)
     typer.echo(text)
     if write:
-        from importlib import resources
-
-        path = Path(str(resources.files("auvtrack.scenarios").joinpath(*suite.library)))
+        path = _library_path(suite)
         tuning.write_tuned(results, path, suite.baseline)
         typer.echo(f"wrote {path}")
+
+
+def _library_path(suite) -> Path:
+    """The shipped controller library file a tuning suite's ``--write`` rewrites."""
+    from importlib import resources
+
+    return Path(str(resources.files("auvtrack.scenarios").joinpath(*suite.library)))
 
 
 @_command(name="export-c")

@@ -15,7 +15,10 @@ What is drawn (:func:`draw_overrides`), independently per draw:
 * the initial lateral offset ``y`` (``U(-offset, +offset)`` m around the scenario's value, default 1 m) and the
   initial heading (``U(-2, 2)`` deg) when the scenario follows a path, and the initial depth (``U(0, 0.5)`` m
   below the scenario's value) when it controls depth;
-* the seed of the sensors' noise when sensors are on, and of the current when it varies (Gauss-Markov).
+* the seed of the sensors' noise when sensors are on, and of the current when it varies (Gauss-Markov);
+* the levels of a speed ``steps`` profile after the first (which is the trimmed start), each shifted by
+  ``U(-LEVEL_JITTER, LEVEL_JITTER)`` m/s: the paper gives no levels, and a speed loop starting in trim responds
+  to a shifted step time with the same error shifted in time, so without them its draws would all give one RMSE.
 
 Verdict of a pair (A, B), from the 95 % paired-bootstrap interval [lo, hi] of mean(RMSE_A - RMSE_B) and a
 practical margin ``delta = RELEVANCE * (mean RMSE_A + mean RMSE_B) / 2`` (1 %: differences smaller than that are
@@ -44,15 +47,54 @@ from auvtrack.sim.build import scenario_runs
 from auvtrack.sim.limits import check_draws
 from auvtrack.sim.result import TRACKED_ERROR_KEY
 from auvtrack.sim.runner import run_batch_specs
-from auvtrack.stats import bootstrap_paired_difference
-from auvtrack.verdicts import DEFAULT_MARGIN, margin_delta, verdict, verdicts_by_margin
+from auvtrack.verdicts import DEFAULT_MARGIN, hierarchical_bootstrap, pair_verdict, verdicts_by_margin
 
 TEST_SEED = 20251016  # draws of the reported comparison (tuning uses auvtrack.tuning.TUNE_SEED)
 N_DRAWS = 24
 STEP_JITTER = 2.5  # s
 OFFSET = 1.0  # m
+LEVEL_JITTER = 0.1  # m/s, half-width of the speed set-point levels' jitter
 N_BOOT = 2000
 RELEVANCE = DEFAULT_MARGIN  # practical margin of a verdict, relative to the pair's mean RMSE (auvtrack.verdicts)
+REPLICATE_SUFFIX = "_r"  # replicate k >= 1 of a tuned family F is the library family F_r<k> (replicate 0 is F)
+
+
+def replicate_name(family: str, replicate: int) -> str:
+    """Library name of replicate ``replicate`` of ``family``'s tuning: ``family`` for 0, else ``family_r<k>``.
+
+    Parameters
+    ----------
+    family : str
+        A tuned family (``PID``, ``FLC``, ``FAPID``).
+    replicate : int
+        Replicate index (>= 0; :mod:`auvtrack.tuning_replicates`).
+
+    Returns
+    -------
+    str
+    """
+    return family if replicate == 0 else f"{family}{REPLICATE_SUFFIX}{replicate}"
+
+
+def replicate_names(scenario: Scenario, family: str) -> list[str]:
+    """The library families that are tuning replicates of ``family`` in ``scenario``: ``[F, F_r1, F_r2, ...]``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its controller library is searched.
+    family : str
+        A family of the library.
+
+    Returns
+    -------
+    list of str
+        ``[family]`` alone for a family that was not replicated (the paper's gains, DFFL, a user's).
+    """
+    names = [family]
+    while replicate_name(family, len(names)) in scenario.controllers:
+        names.append(replicate_name(family, len(names)))
+    return names
 
 
 def _jitter_profile(profile: Mapping[str, Any], rng: np.random.Generator, jitter: float) -> dict[str, Any] | None:
@@ -109,6 +151,10 @@ def draw_overrides(
         out["sensors.seed"] = int(rng.integers(0, 2**53))
     if scenario.disturbance.current.time_constant > 0:
         out["disturbance.current.seed"] = int(rng.integers(0, 2**53))
+    speed = data["reference"]["speed"]
+    if speed.get("kind") == "steps" and len(speed.get("values", [])) > 1:
+        levels = list(speed["values"])
+        out["reference.speed.values"] = [levels[0], *(v + rng.uniform(-LEVEL_JITTER, LEVEL_JITTER) for v in levels[1:])]
     return out
 
 
@@ -157,13 +203,15 @@ class DrawComparison:
     scenario: str
     metric: str
     seed: int
-    values: dict[str, np.ndarray]  # controller -> (n_draws,) RMSE
+    values: dict[str, np.ndarray]  # controller -> (n_draws,) RMSE (mean over its tuning replicates)
     effort: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) normalised effort
     activity: dict[str, np.ndarray] = field(default_factory=dict)  # controller -> (n_draws,) actuator activity
     # controller -> auvtrack.failures.count_failures over the draws (runs failed in any way, and per kind)
     failures: dict[str, dict[str, int]] = field(default_factory=dict)
     intervals: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # mean, lo, hi
     pairs: list[PairVerdict] = field(default_factory=list)
+    # controller -> (R, n_draws) RMSE of each tuning replicate (R = 1: not replicated)
+    replicate_values: dict[str, np.ndarray] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (see README, "JSON summary")."""
@@ -181,6 +229,11 @@ class DrawComparison:
                     "effort_mean": f(float(np.mean(self.effort[k]))),
                     "activity_mean": f(float(np.mean(self.activity[k]))),
                     **({"failures": dict(self.failures[k])} if k in self.failures else {}),
+                    **(
+                        {"replicates": len(r), "replicate_means": [f(x) for x in np.mean(r, axis=1)]}
+                        if (r := self.replicate_values.get(k)) is not None
+                        else {}
+                    ),
                 }
                 for k, (m, lo, hi) in self.intervals.items()
             },
@@ -257,9 +310,15 @@ def compare_over_draws(
     n_draws: int = N_DRAWS,
     seed: int = TEST_SEED,
     n_boot: int = N_BOOT,
+    replicates: bool = True,
     **draw_kwargs: Any,
 ) -> DrawComparison:
     """Run every controller on ``n_draws`` seeded draws of ``scenario`` in one batch; intervals and verdicts.
+
+    A tuned family whose library holds its tuning replicates (:func:`replicate_names`) runs every replicate on
+    every draw; its value on a draw is the mean over the replicates, and its interval and every pair it is in
+    resample the replicates and the draws (:func:`auvtrack.verdicts.hierarchical_bootstrap`), so the spread of the
+    tuning is inside the interval. Failures are counted over every run (replicates x draws).
 
     Parameters
     ----------
@@ -272,38 +331,47 @@ def compare_over_draws(
         Seed of the draws (draw i depends only on (seed, i)) and of the bootstrap.
     n_boot : int
         Bootstrap resamples.
+    replicates : bool
+        Run the tuning replicates of each family (default); False: only the families named.
     """
     if n_draws < 2:
         raise ValueError("n_draws must be >= 2 for an interval")
     names = list(controllers) if controllers is not None else list(scenario.compare)
-    check_draws(scenario, n_draws, len(names), field="n_draws")  # bounded before any draw is made
+    groups = {n: replicate_names(scenario, n) if replicates else [n] for n in names}
+    flat = [m for n in names for m in groups[n]]
+    check_draws(scenario, n_draws, len(flat), field="n_draws")  # bounded before any draw is made
     draws = draw_scenarios(scenario, n_draws, seed, **draw_kwargs)
-    specs = [spec for sc in draws for spec in scenario_runs(sc, names, check_stability=False)]
+    specs = [spec for sc in draws for spec in scenario_runs(sc, flat, check_stability=False)]
     results = run_batch_specs(specs, scenario.simulation, record=False)
     key = TRACKED_ERROR_KEY[scenario.metric]
-    values = {n: np.empty(n_draws) for n in names}
-    effort = {n: np.empty(n_draws) for n in names}
-    activity = {n: np.empty(n_draws) for n in names}
+    per_run = {m: np.empty(n_draws) for m in flat}
+    effort = {m: np.empty(n_draws) for m in flat}
+    activity = {m: np.empty(n_draws) for m in flat}
     kinds: dict[str, list[tuple[str, ...]]] = {n: [] for n in names}
+    family_of = {m: n for n in names for m in groups[n]}
     for k, res in enumerate(results):
-        i, j = divmod(k, len(names))
-        kinds[names[j]].append(failure_kinds(res.summary))  # counted, not dropped: the values stay as they were
-        values[names[j]][i] = math.nan if res.diverged else res.summary[key]
-        effort[names[j]][i] = normalised_effort(res.summary, draws[i])
-        activity[names[j]][i] = normalised_activity(res.summary, draws[i])
+        i, j = divmod(k, len(flat))
+        m = flat[j]
+        kinds[family_of[m]].append(failure_kinds(res.summary))  # counted, not dropped: the values stay as they were
+        per_run[m][i] = math.nan if res.diverged else res.summary[key]
+        effort[m][i] = normalised_effort(res.summary, draws[i])
+        activity[m][i] = normalised_activity(res.summary, draws[i])
+    rep = {n: np.stack([per_run[m] for m in groups[n]]) for n in names}
     out = DrawComparison(
-        scenario=scenario.name, metric=scenario.metric, seed=seed, values=values, effort=effort, activity=activity
-    )
+        scenario=scenario.name, metric=scenario.metric, seed=seed,
+        values={n: rep[n].mean(axis=0) for n in names},
+        effort={n: np.mean([effort[m] for m in groups[n]], axis=0) for n in names},
+        activity={n: np.mean([activity[m] for m in groups[n]], axis=0) for n in names},
+        replicate_values=rep,
+    )  # fmt: skip
     out.failures.update({n: count_failures(kinds[n]) for n in names})
-    zeros = np.zeros(n_draws)
+    zeros = np.zeros((1, n_draws))
     for n in names:
-        out.intervals[n] = bootstrap_paired_difference(values[n], zeros, n_boot=n_boot, seed=seed)
+        out.intervals[n] = hierarchical_bootstrap(rep[n], zeros, n_boot=n_boot, seed=seed)
     for ia, a in enumerate(names):
         for b in names[ia + 1 :]:
-            mean, lo, hi = bootstrap_paired_difference(values[a], values[b], n_boot=n_boot, seed=seed)
-            ma, mb = out.intervals[a][0], out.intervals[b][0]
-            by_margin = verdicts_by_margin(a, b, lo, hi, ma, mb)
-            out.pairs.append(PairVerdict(a, b, mean, (lo, hi), verdict(a, b, lo, hi, margin_delta(ma, mb)), by_margin))
+            p = pair_verdict(rep[a], rep[b], names=(a, b), n_boot=n_boot, seed=seed)
+            out.pairs.append(PairVerdict(a, b, p.mean_difference, p.ci95, p.verdict, p.by_margin))
     return out
 
 

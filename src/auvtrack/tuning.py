@@ -7,9 +7,11 @@ is, the same for every family and loop:
 * **Plant and actuators**: the scenario's (every paper scenario has the same realistic actuators: thruster lag
   0.2 s and rate limit 1000 N/s, 0.05 s plane and rudder servos), the same 100 Hz sample time.
 * **Cases**: each loop is tuned on its own case, on ``N_TUNE_DRAWS`` seeded draws (:mod:`auvtrack.comparison`,
-  seed ``TUNE_SEED``; the reported comparison uses other draws): ``speed`` on paper/speed, ``depth`` on
-  paper/depth, ``heading`` on tuning/heading (a path in a beam sea: a heading scheduler must be tuned on a case
-  with a disturbance to reject). The 3-D, added-mass and wave experiments are never seen by the tuning.
+  seed ``TUNE_SEED``; the reported comparison uses other draws): ``speed`` on tuning/speed and ``depth`` on
+  tuning/depth (set-point steps of other sizes and times than paper/speed's and paper/depth's), ``heading`` on
+  tuning/heading (a path in a beam sea: a heading scheduler must be tuned on a case with a disturbance to
+  reject). No scenario that reports a verdict is seen by the tuning (``tests/test_tuning_tasks.py`` holds the
+  two sets disjoint).
 * **Cost** (fixed in advance): the mean over the draws of ``RMSE / RMSE_paper + EFFORT_WEIGHT * TV / (limit T)``,
   where RMSE is the case's tracked error, RMSE_paper the paper PID's on the same draw (a normalisation
   constant), TV the total variation of the loop's applied actuator (N, N m) over the run, ``limit`` the actuator's
@@ -19,9 +21,9 @@ is, the same for every family and loop:
   ``OVERSHOOT_CAP`` of the step, costs infinity.
 * **Gate** (the same for every family): a candidate is *admissible* only if its autopilot passes
   :func:`auvtrack.control.gate.gate` on the simulated plant (discrete time, heave, filters, actuator lags;
-  PID exactly, FAPID at every vertex of its reachable gain box, FLC by its local linearisation) with a sensitivity
-  peak ``Ms <= MS_MAX`` on every loop. Inadmissible candidates are not simulated and do not count; CMA-ES ranks
-  them by their distance from the gate (:func:`gate_violation`).
+  PID exactly, FAPID at the vertices of the gains its rule base can reach, FLC at the corners of its slope sector
+  on the operating envelope) with a sensitivity peak ``Ms <= MS_MAX`` on every loop. Inadmissible candidates are
+  not simulated and do not count; CMA-ES ranks them by their distance from the gate (:func:`gate_violation`).
 * **Budget**: ``N_ADMISSIBLE`` admissible candidates per family and loop (at most ``MAX_PROPOSALS`` proposals),
   proposed by CMA-ES (the ``cma`` package, seeded, population ``POPSIZE``, initial step 0.25, in the unit cube of
   the parameters: log-uniform ranges for gains and scalings, uniform fractions of K0 for the FAPID gain
@@ -44,14 +46,15 @@ units (rpm, rad); ``--write`` rewrites the tuned section of ``scenarios/remus100
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from auvtrack.comparison import draw_scenarios
+from auvtrack.comparison import draw_scenarios, replicate_name
+from auvtrack.control.gate.envelope import OPERATING_ENVELOPE
 from auvtrack.control.spec import Autopilot, FAPIDSpec, FLCSpec, GainBounds, LoopSpec
 from auvtrack.experiments import STEP_CHANNEL, run_step_metrics
 from auvtrack.failures import SATURATION_CAP  # the one cap: a run saturated longer fails (auvtrack.failures)
@@ -83,8 +86,9 @@ class TuningSuite:
         Tuning scenario of each loop (shipped names).
     baseline : str
         The family every loop starts from and whose RMSE normalises the cost (the published gains).
-    typical : dict
-        Typical error and error-rate magnitude of each loop (SI), centring the ranges of ke and kec.
+    typical : mapping
+        Typical error and error-rate magnitude of each loop (SI), centring the ranges of ke and kec: the vehicle's
+        operating envelope (:mod:`auvtrack.control.gate.envelope`), over which the gate checks an FLC.
     ku_range : dict
         Range of the FLC's output scaling of each loop, in the loop's command units.
     flc_mode : dict
@@ -97,7 +101,7 @@ class TuningSuite:
 
     cases: dict[str, str]
     baseline: str
-    typical: dict[str, tuple[float, float]]
+    typical: Mapping[str, tuple[float, float]]
     ku_range: dict[str, tuple[float, float]]
     flc_mode: dict[str, str]
     library: tuple[str, str]
@@ -105,9 +109,9 @@ class TuningSuite:
 
 
 PAPER_SUITE = TuningSuite(
-    cases={"speed": "paper/speed", "depth": "paper/depth", "heading": "tuning/heading"},
+    cases={"speed": "tuning/speed", "depth": "tuning/depth", "heading": "tuning/heading"},
     baseline="PIDpaper",
-    typical={"speed": (1.0, 0.5), "depth": (3.0, 0.5), "heading": (1.0, 0.2)},
+    typical=OPERATING_ENVELOPE["paper5dof"],
     ku_range={"speed": (30.0, 30000.0), "depth": (0.02, 2.0), "heading": (30.0, 5000.0)},
     flc_mode={"speed": "incremental", "depth": "absolute", "heading": "absolute"},
     library=("paper", "controllers.toml"),
@@ -116,7 +120,7 @@ PAPER_SUITE = TuningSuite(
 REMUS_SUITE = TuningSuite(
     cases={"speed": "tuning/remus_speed", "depth": "tuning/remus_depth", "heading": "tuning/remus_heading"},
     baseline="PIDfossen",
-    typical={"speed": (0.5, 0.2), "depth": (3.0, 0.5), "heading": (0.5, 0.1)},
+    typical=OPERATING_ENVELOPE["remus100"],
     ku_range={"speed": (10.0, 10000.0), "depth": (0.02, 2.0), "heading": (0.01, 1.0)},  # rpm(/s), rad, rad
     flc_mode={"speed": "incremental", "depth": "absolute", "heading": "absolute"},
     library=("remus100", "controllers.toml"),
@@ -377,6 +381,8 @@ class TuneResult:
     evaluations: int  # admissible candidates simulated
     rejected: int  # proposals refused by the gate
     proposals: int = 0  # proposals CMA-ES made (admissible ones beyond the budget in the last generation included)
+    replicate: int = 0  # index of the tuning replicate (auvtrack.tuning_replicates); 0: the protocol's seed
+    seed: int = TUNE_SEED  # CMA-ES seed
 
 
 def tune_loop(
@@ -504,38 +510,49 @@ def _fmt(v: Any) -> str:
     return repr(float(f"{v:.6g}"))
 
 
-def tuned_section(results: Sequence[TuneResult], baseline: str = PAPER_FAMILY) -> str:
+def tuned_section(
+    results: Sequence[TuneResult], baseline: str = PAPER_FAMILY, *, budget: int = N_ADMISSIBLE, replicates: int = 1
+) -> str:
     """TOML text of the tuned families (replaces everything after ``TUNED_MARKER`` in controllers.toml).
+
+    Replicate ``k >= 1`` of a family is written as the family :func:`replicate_name` (``PID_r1``, ...).
 
     Parameters
     ----------
     results : sequence of TuneResult
-        The tuned loops.
+        The tuned loops (of every replicate).
     baseline : str
         Name of the baseline family the costs are normalised by (shown in the comments).
+    budget : int
+        Admissible candidates per stage the results were tuned with (shown in the header).
+    replicates : int
+        Number of replicates per stage (shown in the header).
     """
+    seeds = f"seed {TUNE_SEED}" if replicates == 1 else f"{replicates} replicates, replicate 0 with seed {TUNE_SEED}"
     lines = [
-        f"{TUNED_MARKER} (written by `auvtrack tune --write`; seed {TUNE_SEED}, {N_ADMISSIBLE} admissible "
+        f"{TUNED_MARKER} (written by `auvtrack tune --write`; {seeds}, {budget} admissible "
         f"candidates per family and loop, {N_TUNE_DRAWS} draws each, gate Ms <= {MS_MAX}) ---"
     ]
     for r in results:
         lines.append("")
         label = _BASELINE_LABEL.get(baseline, baseline)
+        name = replicate_name(r.family, r.replicate)
+        seed = f", CMA-ES seed {r.seed}" if r.replicate else ""
         lines.append(
-            f"# {r.family} {r.loop}: cost {r.cost:.6g} ({label} {r.baseline_cost:.6g}); "
-            f"{r.evaluations} admissible candidates, {r.rejected} proposals refused by the gate"
+            f"# {name} {r.loop}: cost {r.cost:.6g} ({label} {r.baseline_cost:.6g}); "
+            f"{r.evaluations} admissible candidates, {r.rejected} proposals refused by the gate{seed}"
         )
-        lines.append(f"[controllers.{r.family}.{r.loop}]")
+        lines.append(f"[controllers.{name}.{r.loop}]")
         # the family's fields, and any other the tuned spec carries away from its default (e.g. a baseline's
         # derivative on the measurement), so that the file holds exactly the spec that was tuned
         fields = type(r.spec).model_fields
         extra = [n for n, f in fields.items() if n not in _FIELDS[r.family] and getattr(r.spec, n) != f.default]
-        for name in (*_FIELDS[r.family], *extra):
-            lines.append(f"{name} = {_fmt(getattr(r.spec, name))}")
+        for field_name in (*_FIELDS[r.family], *extra):
+            lines.append(f"{field_name} = {_fmt(getattr(r.spec, field_name))}")
     return "\n".join(lines) + "\n"
 
 
-def write_tuned(results: Sequence[TuneResult], path: Path, baseline: str = PAPER_FAMILY) -> None:
+def write_tuned(results: Sequence[TuneResult], path: Path, baseline: str = PAPER_FAMILY, **section: Any) -> None:
     """Replace the tuned section of a controller library file.
 
     Parameters
@@ -546,9 +563,11 @@ def write_tuned(results: Sequence[TuneResult], path: Path, baseline: str = PAPER
         The controller library file (TOML); everything from its tuned-section marker on is replaced.
     baseline : str
         Name of the baseline family (comments).
+    **section
+        ``budget`` and ``replicates``, passed on to :func:`tuned_section`.
     """
     from auvtrack.io import atomic_write_text
 
     text = path.read_text()
     head = text.split(TUNED_MARKER)[0].rstrip() + "\n\n"
-    atomic_write_text(path, head + tuned_section(results, baseline))
+    atomic_write_text(path, head + tuned_section(results, baseline, **section))

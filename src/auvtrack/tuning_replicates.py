@@ -475,6 +475,32 @@ def spread_report(records: Sequence[dict[str, Any]] | Any) -> list[StageSpread]:
     return out
 
 
+def tune_results(records: Sequence[dict[str, Any]] | Any) -> list[tuning.TuneResult]:
+    """The stage records as :class:`auvtrack.tuning.TuneResult`, by replicate, then family and loop order.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Stage records (:attr:`ReplicatedTuning.records` values).
+
+    Returns
+    -------
+    list of TuneResult
+        Ready for :func:`auvtrack.tuning.tuned_section` (replicate ``k >= 1`` is written as ``<family>_r<k>``).
+    """
+    order = {f: i for i, f in enumerate(tuning.FAMILIES)}
+    ranked = sorted(records, key=lambda r: (r["replicate"], order.get(r["family"], 9), LOOPS.index(r["loop"])))
+    return [_tune_result(r) for r in ranked]
+
+
+def _tune_result(r: dict[str, Any]) -> tuning.TuneResult:
+    return tuning.TuneResult(
+        family=r["family"], loop=r["loop"], spec=spec_of(r), cost=r["cost"], baseline_cost=r["baseline_cost"],
+        evaluations=r["admissible"], rejected=r["rejected"], proposals=r["proposals"],
+        replicate=r["replicate"], seed=r["seed"],
+    )  # fmt: skip
+
+
 def format_spread(spreads: Sequence[StageSpread]) -> str:
     """A Markdown table of :func:`spread_report`: "do the replicates agree?" answered per stage.
 
