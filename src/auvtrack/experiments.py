@@ -281,19 +281,28 @@ def summary_json(outcomes: list[ExperimentOutcome]) -> dict[str, Any]:
     drawn = [o.draws for o in outcomes if o.draws is not None]
     n_draws = len(next(iter(drawn[0].values.values()))) if drawn else 0
     seed = drawn[0].seed if drawn else TEST_SEED
-    return {
+    from auvtrack.suite_report import suite_summary
+
+    out = {
         "version": __version__,
         "config": config_summary([o.scenario for o in outcomes], n_draws, seed),
         "experiments": [experiment_summary(o) for o in outcomes],
     }
+    suite = suite_summary(outcomes, seed=seed)
+    if suite is not None:
+        out["suite"] = suite
+    return out
+
+
+VERDICT_PAIRS = (("PID", "FAPID"), ("PID", "FLC"), ("FLC", "FAPID"), ("PID", "DFFL"), ("PIDpaper", "PID"))
 
 
 def verdict_markdown(outcomes: list[ExperimentOutcome]) -> str:
     """The pairwise verdicts of the paper's experiments as the README's markdown table.
 
-    One row per experiment, one column per pair: PID vs FAPID, PID vs the third family (FLC, or DFFL under
-    waves), that family vs FAPID, and the paper's printed gains vs the retuned PID. Each cell is the verdict over
-    the seeded draws with the mean paired difference (A - B) and its size relative to the pair's mean RMSE.
+    One row per experiment, one column per pair of :data:`VERDICT_PAIRS` ("-" where the experiment does not run
+    one of the two). Each cell is the verdict over the seeded draws and the tuning replicates with the mean paired
+    difference (A - B) and its size relative to the pair's mean RMSE.
 
     Parameters
     ----------
@@ -306,18 +315,20 @@ def verdict_markdown(outcomes: list[ExperimentOutcome]) -> str:
         The table, without a trailing newline.
     """
     lines = [
-        "| experiment | PID vs FAPID | PID vs FLC (DFFL) | FLC (DFFL) vs FAPID | PIDpaper vs PID |",
-        "|---|---|---|---|---|",
+        "| experiment | " + " | ".join(f"{a} vs {b}" for a, b in VERDICT_PAIRS) + " |",
+        "|---" * (len(VERDICT_PAIRS) + 1) + "|",
     ]
     for o in outcomes:
         if o.draws is None:
             raise ValueError(f"{o.scenario.name} was run without draws: no verdicts")
-        third = next(c for c in o.draws.values if c not in ("PIDpaper", "PID", "FAPID"))
         unit = UNITS.get(o.scenario.metric, "m")
         by_pair = {frozenset((p.a, p.b)): p for p in o.draws.pairs}
         cells = []
-        for a, b in (("PID", "FAPID"), ("PID", third), (third, "FAPID"), ("PIDpaper", "PID")):
-            p = by_pair[frozenset((a, b))]
+        for a, b in VERDICT_PAIRS:
+            p = by_pair.get(frozenset((a, b)))
+            if p is None:
+                cells.append("-")
+                continue
             diff = p.mean_difference if p.a == a else -p.mean_difference
             mean = 0.5 * (o.draws.intervals[a][0] + o.draws.intervals[b][0])
             cells.append(f"{p.verdict} ({diff:+.2g} {unit}, {100 * abs(diff) / mean:.1f} %)")

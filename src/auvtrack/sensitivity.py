@@ -44,6 +44,9 @@ The open choices (:data:`CHOICES`; a choice is skipped for an experiment it does
 * ``mf_width``: the width of every fuzzy input membership function (``fuzzy_mf_width``, the same for FLC and
   FAPID; :func:`auvtrack.fuzzy.table1.scaled_widths`), 1 -> 0.75 and 1.5. The tuned scalings are kept.
 * ``actuators``: the realistic thruster and rudder (lag, rate limit) -> ideal actuators (as the paper assumes).
+* ``tuning_seed``: every tuning replicate of every tuned family, pooled (shipped) -> one replicate alone, as a
+  comparison that tunes once would report it (``seed r0`` is the protocol's shipped seed, ``seed r1`` ... the
+  others; :mod:`auvtrack.tuning_replicates`). A pair that survives every seed does not hang on the optimiser's luck.
 
 Not covered: the placement of the membership-function centres (evenly spaced; also left open by the paper).
 """
@@ -59,7 +62,15 @@ from typing import Any
 import numpy as np
 
 from auvtrack._version import __version__
-from auvtrack.comparison import TEST_SEED, DrawComparison, PairVerdict, compare_over_draws
+from auvtrack.comparison import (
+    TEST_SEED,
+    DrawComparison,
+    PairVerdict,
+    compare_over_draws,
+    replicate_name,
+    replicate_names,
+)
+from auvtrack.control.spec import LOOPS
 from auvtrack.errors import ConfigError
 from auvtrack.experiments import config_summary
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
@@ -100,7 +111,8 @@ def _always(scenario: Scenario) -> bool:
 class Choice:
     """An open choice: a name, a one-line description, its alternatives and the experiments it applies to.
 
-    ``gate``: whether the alternative can change closed-loop stability (then the discrete-time gate is re-run).
+    ``gate``: whether the alternative can change closed-loop stability (then the discrete-time gate is re-run);
+    ``replicates``: whether the variant pools the tuning replicates of each family (False: the families as named).
     """
 
     name: str
@@ -108,6 +120,7 @@ class Choice:
     alternatives: tuple[Alternative, ...]
     applies: Callable[[Scenario], bool] = _always
     gate: bool = True
+    replicates: bool = True
 
 
 def _filter_overrides(tf: float) -> Callable[[Scenario], dict[str, Any]]:
@@ -150,6 +163,28 @@ def _depth_shifted(shift: float) -> Callable[[Scenario], dict[str, Any]]:
         return {"reference.depth.times": [times[0]] + [t + shift for t in times[1:]]}
 
     return build
+
+
+def _replicate_overrides(k: int) -> Callable[[Scenario], dict[str, Any]]:
+    """Every compared family F with a replicate ``k`` takes that replicate's loops (``k = 0``: F itself)."""
+
+    def build(sc: Scenario) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for family in sc.compare:
+            name = replicate_name(family, k)
+            if k == 0 or name not in sc.controllers:
+                continue
+            for loop in LOOPS:
+                spec = getattr(sc.controllers[name], loop)
+                if spec is not None:
+                    out[f"controllers.{family}.{loop}"] = spec.model_dump(mode="json")
+        return out
+
+    return build
+
+
+def _replicated(sc: Scenario) -> bool:
+    return any(len(replicate_names(sc, f)) > 1 for f in sc.compare)
 
 
 def _constant_speed(sc: Scenario) -> bool:
@@ -216,6 +251,13 @@ CHOICES: tuple[Choice, ...] = (
                 "ideal act.", {"actuators.tau_u_lag": 0.0, "actuators.tau_u_rate": math.inf, "actuators.tau_r_lag": 0.0}
             ),
         ),
+    ),
+    Choice(
+        "tuning_seed",
+        "every tuning replicate pooled (shipped) or one tuning seed alone, as a single tuning would report",
+        tuple(Alternative(f"seed r{k}", _replicate_overrides(k)) for k in range(5)),
+        applies=_replicated,
+        replicates=False,
     ),
 )
 
@@ -443,7 +485,7 @@ def _variant(
     except (ConfigError, ValueError) as exc:
         return VariantResult(choice.name, alt.label, overrides, None, dict.fromkeys(keys, "invalid"), {},
                              error=str(exc))  # fmt: skip
-    cmp = compare_over_draws(sc, list(base.compare), n_draws=n_draws, seed=seed)
+    cmp = compare_over_draws(sc, list(base.compare), n_draws=n_draws, seed=seed, replicates=choice.replicates)
     unstable = tuple(c for c in refused_by_gate(sc) if c not in refused) if gate and choice.gate else ()
     bad = _nonfinite(cmp) | _nonfinite(baseline)
     outcomes, verdicts = {}, {}

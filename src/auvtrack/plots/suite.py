@@ -6,7 +6,9 @@ Every ``plot_*`` returns a matplotlib Figure and never calls ``show()``.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from auvtrack.errors import ConfigError
@@ -45,4 +47,26 @@ def plot_performance_profiles(profiles: Mapping[str, PerformanceProfile], ax=Non
     ax.set_ylim(-0.02, 1.02)
     ax.grid(True, alpha=0.3)
     ax.legend(title="95 % bootstrap band (stratified by task)", fontsize="small")
+    return fig
+
+
+def plot_suite_profiles(suite: Mapping[str, Any]) -> Figure:
+    """:func:`plot_performance_profiles` of the suite block of ``auvtrack reproduce``'s summary.
+
+    Parameters
+    ----------
+    suite : mapping
+        ``summary["suite"]`` (:func:`auvtrack.suite_report.suite_summary`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    profiles = {
+        c: PerformanceProfile(*(np.asarray(p[k], dtype=float) for k in ("taus", "fraction", "low", "high")))
+        for c, p in suite["profiles"].items()
+    }
+    fig = plot_performance_profiles(profiles)
+    n, ref = len(suite["tasks"]), suite["reference"]
+    fig.axes[0].set_title(f"performance profiles over {n} experiments (reference {ref})")
     return fig

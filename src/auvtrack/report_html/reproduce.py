@@ -35,6 +35,9 @@ FIGURE_CAPTIONS = {
     "as functions of the error e and its rate ec (filled contours, exact inference).",
     "surge_time_constant": "Surge time constant tau_d = (m11 + Kd) / (d11 + Kp) of the paper's vehicle over the "
     "speed-loop gains Kp and Kd (the paper's Fig. 9), with labelled contours in seconds.",
+    "performance_profiles": "Performance profiles over the experiments (Agarwal et al., NeurIPS 2021): the fraction "
+    "of runs (tuning replicates x draws, all experiments) whose normalised score (the tuned PID's mean RMSE on the "
+    "experiment over the run's RMSE) exceeds tau, with a 95 % stratified-bootstrap band. Further right is better.",
 }
 
 
@@ -178,6 +181,8 @@ def reproduce_report(
         else Markup('<p class="muted">No draws (--draws 0): no intervals and no verdicts.</p>')
     )
 
+    suite = _suite_section(s)
+    stress = _stress_section(s)
     choices = [
         Markup(
             "<p>Each experiment ran the shipped scenario below, unchanged; the draws vary only what the paper "
@@ -199,6 +204,8 @@ def reproduce_report(
     sections = [
         ("results", "Results beside the paper", results),
         ("verdicts", "Pairwise verdicts", verdicts),
+        *([("suite", "Across the experiments", suite)] if suite else []),
+        *([("stress", "Stress set (off design, reported apart)", stress)] if stress else []),
         (
             "figures-section",
             "Figures",
@@ -215,6 +222,63 @@ def reproduce_report(
         "<code>auvtrack reproduce</code>: our numbers beside the paper's, with intervals and verdicts.</p>"
     )
     return page("auvtrack reproduce", prov, sections, intro)
+
+
+def _suite_section(s: Mapping[str, Any]) -> Markup | None:
+    """IQM and probability of improvement over the experiments (``summary["suite"]``), or None."""
+    suite = s.get("suite")
+    if not suite:
+        return None
+    ref = suite["reference"]
+    rows = []
+    for c in suite["controllers"]:
+        poi = suite["probability_of_improvement"].get(f"{c} vs {ref}")
+        rows.append([
+            text(c),
+            Markup(f"{number(s, 'suite', 'iqm', c, 0, fmt='.3f')} [{number(s, 'suite', 'iqm', c, 1, fmt='.3f')}, "
+                   f"{number(s, 'suite', 'iqm', c, 2, fmt='.3f')}]"),
+            Markup(f"{poi[0]:.3f} [{poi[1]:.3f}, {poi[2]:.3f}]") if poi else "-",
+        ])  # fmt: skip
+    return table(
+        ["controller", "IQM of the normalised score [95 % CI]", f"P(controller beats {ref}) [95 % CI]"],
+        rows,
+        numeric={1, 2},
+        table_id="suite",
+        caption=f"Over the experiments {', '.join(suite['tasks'])}: score = {suite['score']}. IQM: interquartile "
+        "mean over every run of every experiment; P: the probability that a run of the controller scores above a "
+        "run of the reference on the same experiment, averaged over the experiments. Stratified bootstrap over "
+        "the runs (tuning replicates x draws) of each experiment.",
+    )
+
+
+def _stress_section(s: Mapping[str, Any]) -> Markup | None:
+    """Failure rate and RMSE ratio of every controller on the stress set (``summary["stress"]``), or None."""
+    rows_in = s.get("stress")
+    if not rows_in:
+        return None
+    rows, classes = [], []
+    for i, r in enumerate(rows_in):
+        first = i == 0 or rows_in[i - 1]["case"] != r["case"]
+        bad = r["failure_rate"] > 0
+        rows.append([
+            text(r["case"]) if first else "",
+            text(r["controller"]),
+            number(s, "stress", i, "nominal", fmt=".4g"),
+            number(s, "stress", i, "stressed", fmt=".4g"),
+            number(s, "stress", i, "ratio", fmt=".3g"),
+            Markup(f'<span class="{"bad" if bad else ""}">{100 * r["failure_rate"]:.1f} %</span> ({r["runs"]})'),
+        ])  # fmt: skip
+        classes.append("group" if first and i else "")
+    return table(
+        ["stress case", "controller", "nominal RMSE", "stressed RMSE", "ratio", "failure rate (runs)"],
+        rows,
+        numeric={2, 3, 4, 5},
+        row_classes=classes,
+        table_id="stress",
+        caption="Each case is a test scenario with one thing changed (auvtrack.stress); no controller is retuned. "
+        "RMSE: mean tracked error over the same seeded draws (every tuning replicate); ratio: stressed over "
+        "nominal; failures: divergence, path lost, sustained oscillation or saturation (auvtrack.failures).",
+    )
 
 
 def _experiment_captions(experiments: Sequence[Mapping[str, Any]], given: Mapping[str, str]) -> dict[str, str]:
