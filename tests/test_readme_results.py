@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvtrack.experiments import run_experiment, verdict_markdown
+from auvtrack.experiments import results_markdown, run_experiment, verdict_markdown
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -39,6 +39,7 @@ def test_readme_tables_match_a_fresh_run():
     outcomes = {name: run_experiment(f"paper/{name}") for name in PAPER_EXPERIMENTS}
     for experiment, outcome in outcomes.items():
         _check_results_rows(experiment, outcome)
+    assert _block("RESULTS-TABLE") == results_markdown(list(outcomes.values()))
     assert _block("VERDICTS-TABLE") == verdict_markdown(list(outcomes.values()))
 
 

@@ -134,3 +134,33 @@ def test_cli_bad_only_exits_2_naming_it(tmp_path):
     assert res.exit_code == 2
     assert "nonsense" in res.output
     assert not (tmp_path / "x").exists()
+
+
+def _replicated_speed(tmp_path):
+    from auvtrack.scenarios.loader import load_scenario
+
+    path = tmp_path / "speed_replicates.toml"
+    path.write_text(
+        'extends = "paper/speed"\ncompare = ["PID", "FAPID"]\n\n'
+        '[controllers.PID_r1.speed]\ntype = "PID"\nkp = 150.0\nki = 60.0\n'
+    )
+    return load_scenario(path, {"simulation.duration": 60.0})
+
+
+def test_the_tuning_seed_choice_runs_one_replicate_alone(tmp_path):
+    from auvtrack.comparison import compare_over_draws
+    from auvtrack.scenarios.loader import load_scenario
+
+    choice = next(c for c in CHOICES if c.name == "tuning_seed")
+    assert not choice.replicates and [a.label for a in choice.alternatives][:2] == ["seed r0", "seed r1"]
+    sc = _replicated_speed(tmp_path)
+    untuned = load_scenario("paper/speed", {"compare": ["PIDpaper", "DFFL"]})  # neither is a tuned family
+    assert choice.applies(sc) and not choice.applies(untuned)
+    assert choice.alternatives[0].overrides_for(sc) == {}  # r0: the shipped family alone
+    over = choice.alternatives[1].overrides_for(sc)
+    assert set(over) == {"controllers.PID.speed"}  # FAPID has no r1 here: it stays as it is
+    variant = load_scenario(tmp_path / "speed_replicates.toml", {"simulation.duration": 60.0, **over})
+    assert variant.controllers["PID"].speed == sc.controllers["PID_r1"].speed
+    one = compare_over_draws(variant, ["PID"], n_draws=3, n_boot=100, replicates=False)
+    alone = compare_over_draws(sc, ["PID_r1"], n_draws=3, n_boot=100, replicates=False)
+    assert one.values["PID"] == pytest.approx(alone.values["PID_r1"], rel=1e-12)

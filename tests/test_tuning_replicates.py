@@ -150,3 +150,11 @@ def test_on_dask_the_stages_wait_for_their_pid_and_give_the_same_records(two_rep
     assert {s: _without_timing(r) for s, r in on_dask.records.items()} == {
         s: _without_timing(r) for s, r in two_replicates.records.items()
     }
+
+
+def test_the_case_hash_ignores_the_library_but_not_the_baseline():
+    base = tr.case_hash("paper", "speed")
+    rewritten = {"controllers.FLC.speed.ku": 123.0, "controllers.PID.speed.kp": 1.0}  # as --write rewrites them
+    assert tr.case_hash("paper", "speed", rewritten) == base
+    assert tr.case_hash("paper", "speed", {"controllers.PIDpaper.speed.kp": 50.0}) != base  # what is simulated
+    assert tr.case_hash("paper", "speed", {"simulation.duration": 150.0}) != base

@@ -608,7 +608,8 @@ def tune(
             path = _library_path(suite)
             tuning.write_tuned(tr.tune_results(result.records.values()), path, suite.baseline, budget=each,
                                replicates=n_rep)  # fmt: skip
-            typer.echo(f"wrote {path} (replicate k >= 1 of a family as <family>_r<k>)")
+            tr.write_record(result.records.values(), tr.record_path(vehicle))
+            typer.echo(f"wrote {path} (replicate k >= 1 of a family as <family>_r<k>) and {tr.record_path(vehicle)}")
         return
     from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
 

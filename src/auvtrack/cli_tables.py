@@ -47,7 +47,10 @@ def results_table(outcomes):
         if paper
         else "results (RMSE of each scenario's tracked error)"
     )
-    table = Table(title=title)
+    pooled = sorted({f"{n} ({len(v)})" for o in outcomes if o.draws is not None
+                     for n, v in o.draws.replicate_values.items() if len(v) > 1})  # fmt: skip
+    caption = f"tuning replicates pooled on every draw: {', '.join(pooled)}" if pooled else None
+    table = Table(title=title, caption=caption)
     table.add_column("experiment" if paper else "scenario")
     table.add_column("controller")
     for col, on in shown.items():

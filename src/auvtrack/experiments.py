@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -292,6 +293,50 @@ def summary_json(outcomes: list[ExperimentOutcome]) -> dict[str, Any]:
     if suite is not None:
         out["suite"] = suite
     return out
+
+
+def results_markdown(outcomes: list[ExperimentOutcome]) -> str:
+    """The results of the paper's experiments beside the paper's as the README's markdown table.
+
+    One row per experiment and controller: the nominal run's RMSE (the library's family, replicate 0 of a tuned
+    one), the mean with its 95 % interval over the tuning replicates and the seeded draws, the sum-to-one nRMSE
+    beside the paper's, and the time constant beside the paper's (speed: effective; depth: mean tau_63).
+
+    Parameters
+    ----------
+    outcomes : list of ExperimentOutcome
+        Experiments run with draws.
+
+    Returns
+    -------
+    str
+        The table, without a trailing newline.
+    """
+    lines = [
+        "| experiment | controller | RMSE (nominal run) | mean [95 % CI] over replicates x draws | nRMSE (ours) | "
+        "nRMSE (paper) | tau (ours) [s] | tau (paper) [s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for o in outcomes:
+        sc = o.scenario
+        scale = sc.vehicle.added_mass_scale
+        label = sc.name.replace("_", " ") + (f" x{scale:g}" if scale != 1.0 else "")
+        tau_key = "tau_effective" if sc.paper_tau_kind == "effective" else "tau63"
+        for i, (name, row) in enumerate(o.table.items()):
+            m, lo, hi = o.draws.intervals[name] if o.draws is not None else (math.nan,) * 3
+            nrmse, tau, paper_tau = row.get("nrmse"), row.get(tau_key), sc.paper_tau.get(name)
+            cells = [
+                f"{label} ({sc.paper_section}), {UNITS.get(sc.metric, 'm')}" if i == 0 else "",
+                name,
+                f"{row['rmse']:.4g}",
+                f"{m:.4g} [{lo:.4g}, {hi:.4g}]",
+                f"{nrmse:.3f}" if nrmse is not None else "-",
+                f"{sc.paper_nrmse[name]:.3f}" if name in sc.paper_nrmse else "-",
+                f"{tau:.2f}" if tau is not None and sc.metric in STEP_CHANNEL else "",
+                f"{paper_tau:.2f}" if paper_tau is not None else "",
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 VERDICT_PAIRS = (("PID", "FAPID"), ("PID", "FLC"), ("FLC", "FAPID"), ("PID", "DFFL"), ("PIDpaper", "PID"))

@@ -142,9 +142,22 @@ def case_hash(vehicle: str, loop: str, overrides: dict[str, Any] | None = None) 
 
 
 def _case_info(vehicle: str, loop: str, overrides: dict[str, Any] | None) -> tuple[str, tuple[str, ...]]:
-    """(hash, active loops) of a loop's tuning case, from its drawn scenarios (no simulation)."""
-    scenario, draws = tuning.case_draws(loop, tuning.N_TUNE_DRAWS, tuning.TUNE_SEED, tuning.SUITES[vehicle], overrides)
-    text = json.dumps([d.model_dump(mode="json") for d in draws], sort_keys=True)
+    """(hash, active loops) of a loop's tuning case, from its drawn scenarios (no simulation).
+
+    A draw enters the hash without its controller library and with the baseline's autopilot instead: the case
+    simulates only that autopilot (the tuned loop replaced by each candidate), so rewriting the library's tuned
+    section (``auvtrack tune --write``) leaves the case, and the stage files tuned on it, valid.
+    """
+    suite = tuning.SUITES[vehicle]
+    scenario, draws = tuning.case_draws(loop, tuning.N_TUNE_DRAWS, tuning.TUNE_SEED, suite, overrides)
+    dumps = [
+        {
+            **d.model_dump(mode="json", exclude={"controllers"}),
+            "baseline": d.autopilot(suite.baseline).model_dump(mode="json"),
+        }
+        for d in draws
+    ]
+    text = json.dumps(dumps, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest(), tuple(scenario.loops)
 
 
@@ -499,6 +512,59 @@ def _tune_result(r: dict[str, Any]) -> tuning.TuneResult:
         evaluations=r["admissible"], rejected=r["rejected"], proposals=r["proposals"],
         replicate=r["replicate"], seed=r["seed"],
     )  # fmt: skip
+
+
+RECORD_NAME = "tuning_record.json"  # the shipped replicates' stage records, beside the controller library
+
+
+def record_path(vehicle: str = "paper") -> Path:
+    """The shipped tuning record of a vehicle's suite: ``scenarios/<folder>/tuning_record.json``.
+
+    Parameters
+    ----------
+    vehicle : str
+        A key of :data:`auvtrack.tuning.SUITES`.
+    """
+    from importlib import resources
+
+    folder = tuning.SUITES[vehicle].library[0]
+    return Path(str(resources.files("auvtrack.scenarios").joinpath(folder, RECORD_NAME)))
+
+
+def write_record(records: Sequence[dict[str, Any]] | Any, path: str | Path) -> None:
+    """Write every stage record of a replicated tuning into one JSON file (sorted, atomically).
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Stage records (:attr:`ReplicatedTuning.records` values).
+    path : path
+        The file (:func:`record_path` for the shipped one).
+    """
+    from auvtrack.io import atomic_write_text
+
+    order = {f: i for i, f in enumerate(tuning.FAMILIES)}
+    ranked = sorted(records, key=lambda r: (order.get(r["family"], 9), LOOPS.index(r["loop"]), r["replicate"]))
+    atomic_write_text(Path(path), json.dumps({"schema": SCHEMA, "stages": ranked}, indent=1, sort_keys=True) + "\n")
+
+
+def read_record(path: str | Path) -> list[dict[str, Any]]:
+    """The stage records of a tuning record file (:func:`write_record`).
+
+    Parameters
+    ----------
+    path : path
+        The file.
+
+    Returns
+    -------
+    list of dict
+        The stage records, as in a stage directory.
+    """
+    data = _read_stage(Path(path))
+    if data.get("schema") != SCHEMA:
+        raise ConfigError(f"{path}.schema", data.get("schema"), f"must be {SCHEMA}")
+    return list(data["stages"])
 
 
 def format_spread(spreads: Sequence[StageSpread]) -> str:
