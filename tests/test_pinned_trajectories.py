@@ -14,12 +14,20 @@ import pytest
 from auvtrack.scenarios import load_scenario, scenario_runs
 from auvtrack.sim.runner import pack_runs, run_packed
 
-PINNED = json.loads((Path(__file__).parent / "data" / "pinned_trajectories.json").read_text())
+DATA = Path(__file__).parent / "data"
+PINNED = json.loads((DATA / "pinned_trajectories.json").read_text())
+
+
+def _pinned_scenario(name: str, tmp_path: Path):
+    """The shipped scenario with the controller library the trajectories were pinned with (not today's tuning)."""
+    path = tmp_path / "pinned.toml"
+    path.write_text(f'extends = "{name}"\ncontrollers_from = "{(DATA / "pinned_controllers.toml").as_posix()}"\n')
+    return load_scenario(path)
 
 
 @pytest.mark.parametrize("case", PINNED["cases"], ids=lambda c: f"{c['scenario']}-{c['controller']}")
-def test_shipped_run_reproduces_the_pinned_trajectory(case):
-    sc = load_scenario(case["scenario"])
+def test_shipped_run_reproduces_the_pinned_trajectory(case, tmp_path):
+    sc = _pinned_scenario(case["scenario"], tmp_path)
     spec = scenario_runs(sc, [case["controller"]], check_stability=False)[0]
     _, states, _, acc, _ = run_packed(pack_runs([spec]), sc.simulation, record=True)
     np.testing.assert_allclose(states[0][case["rows"]], np.array(case["states"]), rtol=1e-10, atol=1e-9)

@@ -73,3 +73,12 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert (tmp_path / "depth_fapid.parquet").is_file()
     assert namespace["xdot"].shape == (10,) and namespace["A"].shape == (10, 10)
     assert len(namespace["runs"]) == 4  # PIDpaper, PID, DFFL, FAPID
+
+
+def test_readme_operating_envelope_is_the_gates():
+    from auvtrack.control.gate import OPERATING_ENVELOPE
+
+    text = " ".join(README.read_text().split())
+    found = re.search(r"errors up to ([0-9.]+) rad, ([0-9.]+) m or ([0-9.]+) m/s", text)
+    env = OPERATING_ENVELOPE["paper5dof"]
+    assert found and [float(x) for x in found.groups()] == [env["heading"][0], env["depth"][0], env["speed"][0]]

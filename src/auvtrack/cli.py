@@ -171,8 +171,9 @@ def reproduce(
         int, typer.Option("--draws", help="Seeded draws per experiment for the intervals and verdicts (0: none).")
     ] = 24,
     stress: Annotated[
-        bool, typer.Option("--stress/--no-stress", help="Also run the stress set (needs draws; auvtrack.stress).")
-    ] = True,
+        bool | None,
+        typer.Option("--stress/--no-stress", help="Also run the stress set (default: with draws; auvtrack.stress)."),
+    ] = None,
 ) -> None:
     """Run the paper's six experiments with all their controllers and compare with the paper.
     \f
@@ -190,14 +191,16 @@ def reproduce(
         Time-series format.
     draws : int
         Seeded draws per experiment for the intervals and verdicts (0: none, else >= 2).
-    stress : bool
-        Also run the stress set (:mod:`auvtrack.stress`, its own draws); refused with ``--draws 0`` unless
-        ``--no-stress`` is given, since it has no meaning without draws.
+    stress : bool, optional
+        Also run the stress set (:mod:`auvtrack.stress`; default: whenever there are draws). ``--stress`` with
+        ``--draws 0`` is refused: the stress set is a comparison over draws.
     """
     _check_outputs(out, json_file)
     if draws == 1 or draws < 0:
         _fail(f"--draws: must be 0 or >= 2 (got {draws})")
-    stress = stress and draws > 0  # --draws 0 is the quick nominal reproduction: no intervals, no stress set
+    if stress and draws == 0:
+        _fail("--stress: the stress set runs over seeded draws; not with --draws 0")
+    stress = draws > 0 if stress is None else stress
     from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 
     names = list(only) if only else list(PAPER_EXPERIMENTS)
@@ -239,9 +242,10 @@ def reproduce(
 
                 writer.submit(plot_suite_profiles(summary["suite"]), fig_dir / "performance_profiles.png")
         if stress:
-            from auvtrack.stress import run_stress
+            from auvtrack.stress import STRESS_SET, run_stress
 
-            rows = run_stress(progress=lambda k, n, label: progress.update(task, description=label))
+            cases = [c for c in STRESS_SET if c.base in {f"paper/{n}" for n in names}]  # --only limits it too
+            rows = run_stress(cases, progress=lambda k, n, label: progress.update(task, description=label))
             summary["stress"] = [r.to_dict() for r in rows]
             progress.advance(task)
         progress.update(task, description="writing results")

@@ -24,7 +24,7 @@ Verdict of a pair (A, B), from the 95 % paired-bootstrap interval [lo, hi] of me
 practical margin ``delta = RELEVANCE * (mean RMSE_A + mean RMSE_B) / 2`` (1 %: differences smaller than that are
 of no interest to anyone choosing a controller, however many draws resolve them): "A better" if hi < -delta,
 "B better" if lo > delta, "equivalent" if -delta < lo and hi < delta, "not distinguishable" otherwise. This is the
-one definition of :mod:`auvtrack.verdicts` (``verdict`` and ``RELEVANCE`` here are its names); every pair also
+one definition of :mod:`auvtrack.verdicts` (``RELEVANCE`` here is its default margin); every pair also
 carries its verdict at the margins 0.5, 1 and 2 % (:func:`margin_sensitivity` lists the pairs whose verdict
 changes with the margin).
 The draws of the reported comparison use ``TEST_SEED``; tuning uses other draws (``auvtrack.tuning``), so no

@@ -76,6 +76,7 @@ from auvtrack.experiments import config_summary
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, load_scenario
 from auvtrack.scenarios.schema import Scenario
 from auvtrack.sim.build import scenario_runs
+from auvtrack.tuning_replicates import REPLICATES
 
 N_DRAWS = 12
 SEED = TEST_SEED  # the draws of the reported comparison
@@ -172,8 +173,10 @@ def _replicate_overrides(k: int) -> Callable[[Scenario], dict[str, Any]]:
         out: dict[str, Any] = {}
         for family in sc.compare:
             name = replicate_name(family, k)
-            if k == 0 or name not in sc.controllers:
+            if k == 0 or len(replicate_names(sc, family)) == 1:  # r0, or a family that was not tuned
                 continue
+            if name not in sc.controllers:
+                raise ConfigError(f"controllers.{name}", None, f"the library has no replicate {k} of {family}")
             for loop in LOOPS:
                 spec = getattr(sc.controllers[name], loop)
                 if spec is not None:
@@ -255,7 +258,7 @@ CHOICES: tuple[Choice, ...] = (
     Choice(
         "tuning_seed",
         "every tuning replicate pooled (shipped) or one tuning seed alone, as a single tuning would report",
-        tuple(Alternative(f"seed r{k}", _replicate_overrides(k)) for k in range(5)),
+        tuple(Alternative(f"seed r{k}", _replicate_overrides(k)) for k in range(REPLICATES)),
         applies=_replicated,
         replicates=False,
     ),
@@ -270,7 +273,7 @@ def classify(baseline: str, variant: str) -> str:
     Parameters
     ----------
     baseline : str
-        Verdict text of :func:`auvtrack.comparison.verdict` under the shipped choices.
+        Verdict text of :func:`auvtrack.verdicts.verdict` under the shipped choices.
     variant : str
         Verdict text under the alternative.
 
@@ -478,9 +481,10 @@ def _variant(
     seed: int,
     gate: bool,
 ) -> VariantResult:
-    overrides = alt.overrides_for(base)
     keys = [_pair_key(p) for p in baseline.pairs]
+    overrides: dict[str, Any] = {}
     try:
+        overrides = alt.overrides_for(base)
         sc = load_scenario(f"paper/{name}", overrides)
     except (ConfigError, ValueError) as exc:
         return VariantResult(choice.name, alt.label, overrides, None, dict.fromkeys(keys, "invalid"), {},

@@ -11,7 +11,7 @@ the nominal and the stressed scenario (paired; every tuning replicate on every d
 
 The cases (:data:`STRESS_SET`): added mass x1.5 (paper/added_mass against the nominal vehicle), wave amplitude
 x1.5 (paper/waves), a 0.3 m/s current across the path and noisy sensors with the EKF (paper/comprehensive), and
-smaller and larger depth steps than paper/depth's (0.5 m and 10-14 m). None of them is a tuning case
+smaller and larger depth steps than paper/depth's (0.5 m and 10-13 m). None of them is a tuning case
 (``tests/test_tuning_tasks.py``).
 """
 
@@ -58,6 +58,16 @@ class StressCase:
     nominal: dict[str, Any] = field(default_factory=dict)
 
 
+# the sensor suite of the shipped noisy REMUS scenarios (remus100/alos_waypoints_noisy): noise in each channel's
+# unit (m, deg, deg/s, m/s) and rates in Hz, with the EKF in the loop
+NOISY_SENSORS = {
+    "sensors.enabled": True, "sensors.estimator": "ekf",
+    "sensors.depth.noise": 0.05, "sensors.depth.rate": 10.0, "sensors.pitch.noise": 0.2, "sensors.pitch.rate": 50.0,
+    "sensors.heading.noise": 1.0, "sensors.heading.rate": 10.0, "sensors.gyro.noise": 0.1, "sensors.gyro.rate": 50.0,
+    "sensors.dvl.noise": 0.02, "sensors.dvl.rate": 5.0, "sensors.position.noise": 2.0, "sensors.position.rate": 1.0,
+}  # fmt: skip
+
+
 def _waves_scaled(factor: float) -> Callable[[Scenario], dict[str, Any]]:
     def overrides(sc: Scenario) -> dict[str, Any]:
         w = sc.disturbance.waves
@@ -75,8 +85,8 @@ STRESS_SET = (
     StressCase("cross_current", "paper/comprehensive",
                lambda sc: {"disturbance.current.speed": 0.3, "disturbance.current.direction_deg": 90.0},
                "a steady 0.3 m/s current across the path"),
-    StressCase("sensor_noise", "paper/comprehensive", lambda sc: {"sensors.enabled": True},
-               "noisy, sampled sensors with the EKF in the loop (the sensors' default noise and rates)"),
+    StressCase("sensor_noise", "paper/comprehensive", lambda sc: dict(NOISY_SENSORS),
+               "noisy, sampled sensors with the EKF in the loop (remus100/alos_waypoints_noisy's suite)"),
     StressCase("depth_small_steps", "paper/depth", lambda sc: {"reference.depth.values": [3.0, 3.5, 3.0, 3.5]},
                "0.5 m depth steps after the first dive"),
     StressCase("depth_large_steps", "paper/depth", lambda sc: {"reference.depth.values": [3.0, 15.0, 5.0, 18.0]},

@@ -128,7 +128,7 @@ def require_stable(
         block = report.unstable_blocks[0] if report.unstable_blocks else ""
         loops = [lp for lp in BLOCK_LOOPS.get(block, ()) if getattr(autopilot, lp).type != "off"]
         gains = {lp: (s.kp, s.ki, s.kd) for lp in loops if _pid_like(s := getattr(autopilot, lp))}
-        at = f" at FAPID vertex {report.worst_vertex}" if report.worst_vertex else ""
+        at = f" at the gate's point {report.worst_vertex}" if report.worst_vertex else ""  # FAPID gains, FLC slopes
         raise ConfigError(
             f"{where}.{'/'.join(loops)}" if loops else where,
             gains or None,

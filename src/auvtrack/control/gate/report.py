@@ -223,7 +223,8 @@ def gate(
             box = flc_slope_box(row, bank, loop=loop, en_max=row[CP.ke] * e_max, ecn_max=row[CP.kec] * ec_max)
             sectors[loop] = box
             per_loop_points[loop] = [("slopes", (fe, fec)) for fe in box.fe_range for fec in box.fec_range]
-            reach[loop] = (flc_command_reach(row, bank), float(max(abs(row[CP.lo]), abs(row[CP.hi]))))
+            if row[CP.flc_inc] == 0.0:  # an incremental FLC integrates: it reaches any command
+                reach[loop] = (flc_command_reach(row, bank), float(max(abs(row[CP.lo]), abs(row[CP.hi]))))
     best: tuple[float, ClosedLoop, dict[str, tuple[float, ...]]] | None = None
     per_loop: dict[str, list[LoopMargins]] = {}
     radii: dict[str, list[float]] = {loop: [] for loop in sectors}
