@@ -162,14 +162,14 @@ def test_a_campaign_varying_a_state_the_vehicle_has_is_planned(tmp_path):
 @pytest.mark.parametrize(
     ("override", "why"),
     [
-        ("controllers.FLC.pitch.type=off", "compared_loops"),  # FLC runs the PID's pitch loop here
+        ("controllers.FLC.pitch.type=off", "compared_loops"),  # FLC runs the PID's pitch loop in paper/depth
         ("controllers.FAPID.pitch.type=off", "compared_loops"),
         ("controllers.PID.roll.kp=1.0", None),  # not a loop at all: validation names it
     ],
 )
 def test_an_override_of_a_loop_that_is_not_compared_is_an_error(override, why):
     with pytest.raises(ConfigError) as info:
-        load_scenario("paper/comprehensive", [override])
+        load_scenario("paper/depth", [override])
     key = override.split("=")[0]
     assert key.rsplit(".", 1)[0] in str(info.value)
     if why:

@@ -15,14 +15,15 @@ def test_every_family_gets_a_verdict_and_margins_on_the_simulated_plant():
     out = _certify("paper/comprehensive", "--json")
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)["controllers"]
-    assert set(report) == {"PIDpaper", "PID", "FLC", "FAPID"}
+    assert set(report) == {"PIDpaper", "PID", "FLC", "FAPID", "DFFL"}
     for name, entry in report.items():
         assert entry["stable"] is True, name
         assert set(entry["margins"]) == {"speed", "pitch", "heading"}, name
         for m in entry["margins"].values():
             assert m["ms"] >= 1.0  # a sensitivity peak is never below 1 (S -> 1 at high frequency)
-    assert report["FLC"]["methods"]["heading"].startswith("FLC")
-    assert report["FAPID"]["n_vertices"] > 1  # the gain box, not a point
+    assert report["FLC"]["methods"]["heading"] == "FLC slope sector on the operating envelope"
+    assert report["FLC"]["flc_sectors"]["heading"]["stable"] is True  # gated at its sector's corners
+    assert report["FAPID"]["n_vertices"] > 1  # the reachable gains, not a point
     # the tuned families meet the robustness target, the paper's printed gains need not
     for name in ("PID", "FLC", "FAPID"):
         assert report[name]["passed"] is True, name

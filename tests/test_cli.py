@@ -18,6 +18,7 @@ import pandas as pd
 import pytest
 
 from auvtrack.scenarios.loader import load_scenario
+from auvtrack.stress import STRESS_SET
 
 SHIPPED = Path(str(resources.files("auvtrack.scenarios").joinpath("paper", "horizontal.toml")))
 
@@ -38,7 +39,10 @@ def test_reproduce_json_summary_matches_its_schema(cli, tmp_path):
     assert code == 0, err
     summary = json.loads(js.read_text())
     assert json.loads((out / "summary.json").read_text()) == summary
-    assert set(summary) == {"version", "config", "experiments"}
+    assert set(summary) == {"version", "config", "experiments", "suite", "stress"}
+    assert summary["suite"]["tasks"] == ["speed", "depth"] and summary["suite"]["reference"] == "PID"
+    stress_bases = {c.name for c in STRESS_SET if c.base in ("paper/speed", "paper/depth")}
+    assert {r["case"] for r in summary["stress"]} == stress_bases  # --only limits the stress set too
     assert isinstance(summary["version"], str) and summary["version"]
     assert [e["name"] for e in summary["experiments"]] == ["speed", "depth"]
     for exp in summary["experiments"]:
@@ -47,18 +51,19 @@ def test_reproduce_json_summary_matches_its_schema(cli, tmp_path):
         assert exp["paper"] == sc.paper_nrmse and all(isinstance(v, float) for v in exp["paper"].values())
         for name, row in exp["controllers"].items():
             assert isinstance(row["rmse"], float) and row["rmse"] > 0, name
-            if name == "PIDpaper":  # reported beside the paper's three, outside their normalisation
+            if name not in sc.paper_nrmse:  # PIDpaper, DFFL: beside the paper's three, outside their normalisation
                 assert row["nrmse"] is None
             else:
                 assert isinstance(row["nrmse"], float) and 0 < row["nrmse"] < 1, name
             assert row["tau63"] is None or isinstance(row["tau63"], float)
             assert isinstance(row["tau63"], float) and row["tau63"] > 0  # both are step experiments
             assert row["diverged"] is False
-        three = [r["nrmse"] for n, r in exp["controllers"].items() if n != "PIDpaper"]
+        three = [r["nrmse"] for n, r in exp["controllers"].items() if n in sc.paper_nrmse]
         assert math.fsum(three) == pytest.approx(1.0, abs=1e-12)
         # intervals over the seeded draws, and a verdict for every pair
         draws = exp["draws"]
-        assert set(draws["controllers"]) == set(sc.compare) and len(draws["pairs"]) == 6
+        n = len(sc.compare)
+        assert set(draws["controllers"]) == set(sc.compare) and len(draws["pairs"]) == n * (n - 1) // 2
         assert all(p["verdict"] for p in draws["pairs"])
         # the RMSE is that of the run written beside it, recomputed from the file
         channel = {"speed": ("u_ref", "u"), "depth": ("z_ref", "z")}[exp["name"]]
@@ -74,9 +79,8 @@ def test_reproduce_only_runs_what_it_names(cli, tmp_path):
     out = tmp_path / "out"
     code, _, err = cli("reproduce", "--only", "horizontal", "--out", out, "--no-figures")
     assert code == 0, err
-    assert _files(out) == ["report.html", "runs/horizontal_FAPID.parquet", "runs/horizontal_FLC.parquet",
-                           "runs/horizontal_PID.parquet", "runs/horizontal_PIDpaper.parquet",
-                           "summary.json"]  # fmt: skip
+    runs = sorted(f"runs/horizontal_{name}.parquet" for name in load_scenario("paper/horizontal").compare)
+    assert _files(out) == ["report.html", *runs, "summary.json"]
     summary = json.loads((out / "summary.json").read_text())
     assert [e["name"] for e in summary["experiments"]] == ["horizontal"]
     assert _files(cli.cwd) == []
@@ -116,12 +120,12 @@ def test_run_a_users_copy_of_a_shipped_scenario(cli, tmp_path):
     out = tmp_path / "out"
     code, _stdout, err = cli("run", src, "--out", out)
     assert code == 0, err
-    assert _files(out) == ["mine.png", "mine_FAPID.parquet", "mine_FLC.parquet", "mine_PID.parquet",
-                           "mine_PIDpaper.parquet", "mine_summary.json"]  # fmt: skip
+    compare = load_scenario(src).compare
+    assert _files(out) == ["mine.png", *sorted(f"mine_{n}.parquet" for n in compare), "mine_summary.json"]
     df = pd.read_parquet(out / "mine_PID.parquet")
     assert len(df) == 4000 and df["t"].iloc[-1] == pytest.approx(39.99)  # 40 s at 100 Hz: the changed value
     summary = json.loads((out / "mine_summary.json").read_text())
-    assert summary["name"] == "mine" and list(summary["controllers"]) == ["PIDpaper", "PID", "FLC", "FAPID"]
+    assert summary["name"] == "mine" and list(summary["controllers"]) == ["PIDpaper", "PID", "FLC", "FAPID", "DFFL"]
     assert (out / "mine.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert _files(cli.cwd) == []
 
@@ -193,7 +197,7 @@ BAD_FILES = {
     ),
     "malformed TOML": (lambda s: s.replace("[simulation]", "[simulation"), [], ["not valid TOML", "bad.toml"]),
     "unknown controller in compare": (
-        lambda s: s.replace('compare = ["PIDpaper", "PID", "FLC", "FAPID"]', 'compare = ["PID", "NOPE"]'),
+        lambda s: s.replace('compare = ["PIDpaper", "PID", "FLC", "FAPID", "DFFL"]', 'compare = ["PID", "NOPE"]'),
         [],
         ["compare", "'NOPE'"],
     ),

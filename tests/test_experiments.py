@@ -121,12 +121,12 @@ def test_summary_json_in_process(outcomes):
     assert isinstance(s["version"], str) and s["version"]
     assert [e["name"] for e in s["experiments"]] == ["speed", "waves"]
     waves = s["experiments"][1]
-    assert list(waves["controllers"]) == ["PIDpaper", "PID", "DFFL", "FAPID"]
+    assert list(waves["controllers"]) == ["PIDpaper", "PID", "DFFL", "FAPID", "FLC"]
     assert waves["paper"] == {"PID": 0.361, "DFFL": 0.450, "FAPID": 0.189}
     # every experiment carries its comparison over the seeded draws
     draws = waves["draws"]
     assert draws["n_draws"] >= 2 and set(draws["controllers"]) == set(waves["controllers"])
-    assert len(draws["pairs"]) == 6
+    assert len(draws["pairs"]) == 10  # 5 controllers
     for c in draws["controllers"].values():
         lo, hi = c["ci95"]
         assert lo <= c["mean"] <= hi

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -10,7 +11,7 @@ from auvtrack.campaign.chunks import run_chunk
 from auvtrack.campaign.plan import build_plan, build_specs, metric_names
 from auvtrack.campaign.report import summarize
 from auvtrack.campaign.spec import load_campaign, sample_run
-from auvtrack.comparison import compare_over_draws
+from auvtrack.comparison import compare_over_draws, replicate_names
 from auvtrack.failures import FAILURE_KINDS, SATURATION_CAP, count_failures, failure_kinds
 from auvtrack.scenarios import load_scenario
 from auvtrack.sim.build import scenario_runs
@@ -52,8 +53,17 @@ def test_nominal_shipped_runs_fail_only_where_known(name):
         assert set(failure_kinds(summary)) == expected, (name, ctrl, summary)
 
 
-def test_the_hydrodynamic_flc_run_671_is_a_sustained_oscillation_and_pid_is_healthy():
-    campaign = load_campaign("campaigns/hydrodynamic")
+def _pinned_hydrodynamic(tmp_path, overrides=None):
+    """The shipped hydrodynamic campaign on the controllers whose FLC oscillated in run 671 (the library of
+    tests/data/pinned_controllers.toml, from before the FLC was gated over its slope sector and retuned)."""
+    pinned = tmp_path / "pinned_comprehensive.toml"
+    library = (Path(__file__).parent / "data" / "pinned_controllers.toml").as_posix()
+    pinned.write_text(f'extends = "paper/comprehensive"\ncontrollers_from = "{library}"\n')
+    return load_campaign("campaigns/hydrodynamic", {"scenario": str(pinned), **(overrides or {})})
+
+
+def test_the_hydrodynamic_flc_run_671_is_a_sustained_oscillation_and_pid_is_healthy(tmp_path):
+    campaign = _pinned_hydrodynamic(tmp_path)
     plan = build_plan(campaign, check_stability=False)
     specs = dict(zip(campaign.controllers, build_specs(plan, sample_run(campaign, 671)), strict=True))
     flc, pid = run_batch_specs([specs["FLC"], specs["PID"]], plan.scenario.simulation, record=False)
@@ -85,7 +95,7 @@ def test_count_failures_counts_each_run_once_and_each_kind():
 
 def test_campaign_rows_and_summary_count_the_oscillating_run(tmp_path):
     # chunks of one run: chunk 671 is run 671 alone, the worst FLC run of the shipped campaign
-    campaign = load_campaign("campaigns/hydrodynamic", {"chunk_size": 1})
+    campaign = _pinned_hydrodynamic(tmp_path, {"chunk_size": 1})
     plan = build_plan(campaign, check_stability=False)
     df = run_chunk(plan, 671)
     assert set(df["run"]) == {671}
@@ -106,8 +116,10 @@ def test_draw_summaries_count_failures_without_changing_the_values():
     cmp = compare_over_draws(starved, ["PID", "FLC"], n_draws=2, n_boot=50)
     d = cmp.to_dict()
     for ctrl in ("PID", "FLC"):
-        assert d["controllers"][ctrl]["failures"]["saturation"] == 2
-        assert d["controllers"][ctrl]["failures"]["failed"] == 2
+        runs = cmp.replicate_values[ctrl].size  # every tuning replicate on every draw
+        assert runs == 2 * len(replicate_names(starved, ctrl))
+        assert d["controllers"][ctrl]["failures"]["saturation"] == runs
+        assert d["controllers"][ctrl]["failures"]["failed"] == runs
         assert all(math.isfinite(v) for v in cmp.values[ctrl])  # a failed draw keeps its RMSE (only counted)
     healthy = compare_over_draws(load_scenario("paper/speed", {"simulation.duration": 60.0}), ["PID"], n_draws=2,
                                  n_boot=50).to_dict()  # fmt: skip

@@ -65,6 +65,8 @@ def test_heading_error_wraps_and_the_vehicle_turns_the_short_way(psi0, target, s
         overrides={
             "loops": ["heading"],
             "compared_loops": [],
+            # gains of their own, stable at the 1 m/s this runs at: the wrap is under test, not a tuning
+            "controllers.PID.heading": {"type": "PID", "kp": 160.0, "ki": 7.0, "kd": 90.0},
             "guidance.mode": "none",
             "initial.psi_deg": psi0,
             "reference.heading_deg": {"kind": "constant", "value": target},

@@ -40,7 +40,7 @@ LAYERS = {
     "sim": 3, "metrics": 3, "failures": 3,
     # 4: scenario files, campaigns, experiments and what compares or tunes over them
     "scenarios": 4, "campaign": 4, "experiments": 4, "comparison": 4, "sensitivity": 4, "tuning": 4, "export": 4,
-    "fmi": 4, "tuning_replicates": 4,
+    "fmi": 4, "tuning_replicates": 4, "stress": 4, "suite_report": 4,
     # the Gymnasium environment: a scenario with a policy in some of its loops
     "gym": 4,
     # 5: figures

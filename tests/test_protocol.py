@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 import auvtrack
-from auvtrack.comparison import compare_over_draws, draw_overrides, draw_scenarios, verdict
+from auvtrack.comparison import compare_over_draws, draw_overrides, draw_scenarios
 from auvtrack.model import paper_auv, trim_inputs
 from auvtrack.scenarios import load_scenario
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
+from auvtrack.verdicts import verdict
 
 
 def test_trim_inputs_at_cruise_is_the_drag_and_at_pitch_the_restoring_moment():

@@ -6,8 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvtrack.experiments import results_markdown, run_experiment, verdict_markdown
+from auvtrack.experiments import results_markdown, run_experiment, summary_json, verdict_markdown
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
+from auvtrack.stress import run_stress, stress_markdown
+from auvtrack.suite_report import suite_markdown
+from auvtrack.tuning_replicates import format_spread, read_record, record_path, spread_report
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 NAMES = {"speed": "speed", "depth": "depth", "horizontal": "horizontal", "comprehensive": "comprehensive",
@@ -35,12 +38,27 @@ def _block(marker: str) -> str:
 
 
 def test_readme_tables_match_a_fresh_run():
-    """Both tables at once: the six experiments run once (the same seeded draws as `auvtrack reproduce`)."""
+    """The experiments' tables at once: the six run once (the same seeded draws as `auvtrack reproduce`)."""
     outcomes = {name: run_experiment(f"paper/{name}") for name in PAPER_EXPERIMENTS}
     for experiment, outcome in outcomes.items():
         _check_results_rows(experiment, outcome)
     assert _block("RESULTS-TABLE") == results_markdown(list(outcomes.values()))
     assert _block("VERDICTS-TABLE") == verdict_markdown(list(outcomes.values()))
+    summary = summary_json(list(outcomes.values()))  # the suite block as reproduce writes it
+    assert _block("SUITE-TABLE") == suite_markdown(summary["suite"])
+
+
+def test_readme_stress_table_matches_a_fresh_run():
+    assert _block("STRESS-TABLE") == stress_markdown(run_stress())
+
+
+def test_readme_tuning_spread_is_the_shipped_record():
+    records = read_record(record_path("paper"))
+    assert _block("TUNING-SPREAD") == format_spread(spread_report(records))
+    budget = {r["settings"]["budget"] for r in records}
+    replicates = 1 + max(r["replicate"] for r in records)
+    text = " ".join(README.read_text().split())
+    assert f"{replicates} replicates of every stage at a budget of {budget.pop()} admissible candidates" in text
 
 
 def _check_results_rows(experiment, outcome):
@@ -72,7 +90,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     exec(compile(block, "README.md", "exec"), namespace)  # the example as a user would paste it
     assert (tmp_path / "depth_fapid.parquet").is_file()
     assert namespace["xdot"].shape == (10,) and namespace["A"].shape == (10, 10)
-    assert len(namespace["runs"]) == 4  # PIDpaper, PID, DFFL, FAPID
+    assert len(namespace["runs"]) == 5  # PIDpaper, PID, DFFL, FAPID, FLC
 
 
 def test_readme_operating_envelope_is_the_gates():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -12,9 +14,12 @@ from auvtrack.verdicts import hierarchical_bootstrap
 SHORT = {"simulation.duration": 60.0}
 
 
+PINNED = (Path(__file__).parent / "data" / "pinned_controllers.toml").as_posix()  # a library without replicates
+
+
 def _with_replicates(tmp_path, gains):
-    """paper/speed (60 s) with PID replicates r1.. at the given (kp, ki) speed gains."""
-    lines = ['extends = "paper/speed"', 'compare = ["PID", "FAPID"]', ""]
+    """paper/speed (60 s) on a library without replicates, plus PID replicates r1.. at the given (kp, ki)."""
+    lines = ['extends = "paper/speed"', f'controllers_from = "{PINNED}"', 'compare = ["PID", "FAPID"]', ""]
     for k, (kp, ki) in enumerate(gains, start=1):
         lines += [f"[controllers.PID_r{k}.speed]", 'type = "PID"', f"kp = {kp}", f"ki = {ki}", ""]
     path = tmp_path / "speed_replicates.toml"

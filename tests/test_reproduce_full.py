@@ -19,7 +19,13 @@ def test_reproduce_writes_every_figure_run_and_the_summary(tmp_path):
     figures = sorted(p.name for p in (out / "figures").glob("*.png"))
     assert figures == sorted(
         [f"{n}.png" for n in PAPER_EXPERIMENTS]
-        + ["membership_functions.png", "control_surfaces.png", "surge_time_constant.png", "pareto.png"]
+        + [
+            "membership_functions.png",
+            "control_surfaces.png",
+            "surge_time_constant.png",
+            "pareto.png",
+            "performance_profiles.png",
+        ]
     )
     assert all((out / "figures" / f).stat().st_size > 20_000 for f in figures)  # drawn, not empty canvases
     summary = json.loads((out / "summary.json").read_text())

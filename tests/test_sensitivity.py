@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -140,8 +141,9 @@ def _replicated_speed(tmp_path):
     from auvtrack.scenarios.loader import load_scenario
 
     path = tmp_path / "speed_replicates.toml"
+    pinned = (Path(__file__).parent / "data" / "pinned_controllers.toml").as_posix()  # no replicates of its own
     path.write_text(
-        'extends = "paper/speed"\ncompare = ["PID", "FAPID"]\n\n'
+        f'extends = "paper/speed"\ncontrollers_from = "{pinned}"\ncompare = ["PID", "FAPID"]\n\n'
         '[controllers.PID_r1.speed]\ntype = "PID"\nkp = 150.0\nki = 60.0\n'
     )
     return load_scenario(path, {"simulation.duration": 60.0})
