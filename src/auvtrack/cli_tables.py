@@ -92,16 +92,23 @@ def verdict_table(outcomes):
     """
     from rich.table import Table
 
-    table = Table(title="paired verdicts over the seeded draws (95 % bootstrap interval of mean RMSE_A - RMSE_B)")
-    for col in ("experiment", "A", "B", "mean A - B", "95% CI", "verdict"):
+    from auvtrack.verdicts import DEFAULT_MARGIN, MARGINS, margin_label
+
+    others = [margin_label(m) for m in MARGINS if m != DEFAULT_MARGIN]
+    table = Table(
+        title="paired verdicts over the seeded draws and tuning replicates (95 % bootstrap interval of mean "
+        f"RMSE_A - RMSE_B; verdict at the {margin_label(DEFAULT_MARGIN)} margin, and at the others)"
+    )
+    for col in ("experiment", "A", "B", "mean A - B", "95% CI", "verdict", *(f"at {m}" for m in others)):
         table.add_column(col, justify="right" if col in ("mean A - B", "95% CI") else "left")
     for o in outcomes:
         if o.draws is None:
             continue
         for i, p in enumerate(o.draws.pairs):
+            at = [p.by_margin[m] if p.by_margin.get(m) != p.verdict else "same" for m in others]
             table.add_row(
                 f"{o.scenario.name} (n={len(o.draws.values[p.a])})" if i == 0 else "", p.a, p.b,
-                f"{p.mean_difference:+.4g}", f"[{p.ci95[0]:+.3g}, {p.ci95[1]:+.3g}]", p.verdict,
+                f"{p.mean_difference:+.4g}", f"[{p.ci95[0]:+.3g}, {p.ci95[1]:+.3g}]", p.verdict, *at,
             )  # fmt: skip
         table.add_section()
     return table

@@ -347,7 +347,8 @@ def verdict_markdown(outcomes: list[ExperimentOutcome]) -> str:
 
     One row per experiment, one column per pair of :data:`VERDICT_PAIRS` ("-" where the experiment does not run
     one of the two). Each cell is the verdict over the seeded draws and the tuning replicates with the mean paired
-    difference (A - B) and its size relative to the pair's mean RMSE.
+    difference (A - B), its size relative to the pair's mean RMSE, and the verdict at any other margin of
+    :data:`auvtrack.verdicts.MARGINS` where it differs.
 
     Parameters
     ----------
@@ -376,6 +377,7 @@ def verdict_markdown(outcomes: list[ExperimentOutcome]) -> str:
                 continue
             diff = p.mean_difference if p.a == a else -p.mean_difference
             mean = 0.5 * (o.draws.intervals[a][0] + o.draws.intervals[b][0])
-            cells.append(f"{p.verdict} ({diff:+.2g} {unit}, {100 * abs(diff) / mean:.1f} %)")
+            moved = "".join(f"; at {m}: {v}" for m, v in p.by_margin.items() if v != p.verdict)
+            cells.append(f"{p.verdict} ({diff:+.2g} {unit}, {100 * abs(diff) / mean:.1f} %{moved})")
         lines.append(f"| {o.scenario.name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
