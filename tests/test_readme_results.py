@@ -100,3 +100,74 @@ def test_readme_operating_envelope_is_the_gates():
     found = re.search(r"errors up to ([0-9.]+) rad, ([0-9.]+) m or ([0-9.]+) m/s", text)
     env = OPERATING_ENVELOPE["paper5dof"]
     assert found and [float(x) for x in found.groups()] == [env["heading"][0], env["depth"][0], env["speed"][0]]
+
+
+def _table(marker: str) -> list[list[str]]:
+    """The rows of a generated block, as lists of cells (header included)."""
+    lines = [ln for ln in _block(marker).splitlines() if not ln.startswith("|---")]
+    return [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
+
+
+def _column(marker: str, title: str) -> dict[str, str]:
+    head, *rows = _table(marker)
+    j = head.index(title)
+    return {r[0]: r[j] for r in rows}
+
+
+def _text() -> str:
+    return " ".join(README.read_text().split())
+
+
+def test_readme_claims_follow_the_verdicts_table():
+    text = _text()
+    fapid = _column("VERDICTS-TABLE", "PID vs FAPID")
+    n_eq = sum(v.startswith("equivalent") for v in fapid.values())
+    assert f"FAPID is equivalent to the PID it is built on in {n_eq} of the {len(fapid)} experiments" in text
+    assert [k for k, v in fapid.items() if not v.startswith("equivalent")] == ["speed"]
+    assert fapid["speed"].startswith("FAPID better") and "at 2%: equivalent" in fapid["speed"]
+    paper = _column("VERDICTS-TABLE", "PIDpaper vs PID")
+    n_beaten = sum(v.startswith("PID better") for v in paper.values())
+    assert f"beaten by the same PID retuned in {n_beaten} of the {len(paper)} experiments" in text
+    assert paper["depth"].startswith("equivalent")
+    flc = _column("VERDICTS-TABLE", "PID vs FLC")
+    assert [k for k, v in flc.items() if v.startswith("FLC better")] == ["comprehensive"]
+    assert {k for k, v in flc.items() if v.startswith("PID better")} == {"speed", "horizontal", "added_mass", "waves"}
+    assert flc["depth"].startswith("not distinguishable")
+    assert f"wins only the comprehensive 3-D case** (by {re.search(r'([0-9.]+) %', flc['comprehensive'])[1]} %)" in text
+    dffl = _column("VERDICTS-TABLE", "PID vs DFFL")
+    assert [k for k, v in dffl.items() if v.startswith("DFFL better")] == ["comprehensive"]
+    assert all(v.startswith("PID better") for k, v in dffl.items() if k not in ("comprehensive", "depth"))
+    assert f"(by {re.search(r'([0-9.]+) %', dffl['comprehensive'])[1]} % over the PID)" in text
+    depth = _table("VERDICTS-TABLE")[1:]
+    depth = next(r for r in depth if r[0] == "depth")[1:]
+    assert all(c == "-" or c.startswith(("equivalent", "not distinguishable")) for c in depth)
+
+
+def test_readme_claims_follow_the_stress_table():
+    rows = {(r[0], r[1]): r for r in _table("STRESS-TABLE")[1:]}
+    failing = {k for k, r in rows.items() if not r[5].startswith("0.0 %")}
+    assert failing == {("added_mass_x1.5", "PIDpaper"), ("sensor_noise", "PIDpaper"), ("cross_current", "DFFL")}
+    assert all(rows[k][5].startswith("100.0 %") for k in failing)  # "in every run"
+    large = {r[3] for k, r in rows.items() if k[0] == "depth_large_steps"}
+    assert len({round(float(x), 2) for x in large}) == 1  # every controller scores the same
+
+
+def test_readme_convergence_claim_is_the_records():
+    from auvtrack.tuning_replicates import spread_report
+
+    data = Path(__file__).resolve().parents[1] / "docs" / "data"
+    agreed = {}
+    for budget, records in (
+        (96, read_record(data / "tuning_paper_b96.json")),
+        (192, read_record(data / "tuning_paper_b192.json")),
+        (384, read_record(record_path("paper"))),
+    ):
+        assert {r["settings"]["budget"] for r in records} == {budget}
+        spreads = spread_report(records)
+        agreed[budget] = (sum(bool(s.agree) for s in spreads), len(spreads))
+    text = _text()
+    assert (
+        f"at 96 admissible candidates per stage {agreed[96][0]} of the {agreed[96][1]} stages agreed within 1 %, "
+        f"at 192 {agreed[192][0]} of {agreed[192][1]}, at 384 all {agreed[384][1]}" in text
+    )
+    assert agreed[384][0] == agreed[384][1]
