@@ -39,10 +39,12 @@ ENV_IDS: dict[str, str] = {
     "auvtrack/Remus100Lawnmower-v0": "remus100/lawnmower",
     "auvtrack/Remus100TurningCircle-v0": "remus100/turning_circle",
     "auvtrack/Remus100Zigzag-v0": "remus100/zigzag",
+    "auvtrack/TuningDepth-v0": "tuning/depth",
     "auvtrack/TuningHeading-v0": "tuning/heading",
     "auvtrack/TuningRemusDepth-v0": "tuning/remus_depth",
     "auvtrack/TuningRemusHeading-v0": "tuning/remus_heading",
     "auvtrack/TuningRemusSpeed-v0": "tuning/remus_speed",
+    "auvtrack/TuningSpeed-v0": "tuning/speed",
 }
 """Registered ID -> shipped scenario name."""
 
