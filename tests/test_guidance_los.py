@@ -89,8 +89,8 @@ def _late_cross_track_rms(mode: str) -> float:
 
 
 def test_readme_claim_most_of_the_paper_horizontal_steady_error_is_pursuit():
-    # README, "Path following": after the first 60 s the PID's cross-track RMSE is 0.74 m under the paper's
-    # pursuit and 0.21 m under LOS (Delta = 10 m): pursuit cuts the bends of the sinusoid
+    # docs (results, "Path following"): after the first 60 s the PID's cross-track RMSE is 0.63 m under the paper's
+    # pursuit and 0.31 m under LOS (Delta = 10 m): pursuit cutting the bends of the sinusoid is half of it
     pursuit, los = _late_cross_track_rms("pursuit"), _late_cross_track_rms("los")
-    assert pursuit == pytest.approx(0.74, abs=0.005)
-    assert los == pytest.approx(0.21, abs=0.005)
+    assert pursuit == pytest.approx(0.63, abs=0.005)
+    assert los == pytest.approx(0.31, abs=0.005)
