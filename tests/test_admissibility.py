@@ -148,3 +148,36 @@ def test_fapid_where_the_projection_binds_is_gated_over_the_projected_box():
     top = [t.max() for t in scales]
     assert vertices.min(axis=0) == pytest.approx([100.0, 5.0, 50.0])
     assert vertices.max(axis=0) == pytest.approx(np.array([200.0, 10.0, 100.0]) + top)
+
+
+def test_a_slope_corner_on_a_flat_part_of_the_surface_is_refused(plant):
+    # a depth FLC whose envelope reaches the flat part of the rule surface: its sector has fe = 0 at a corner,
+    # which leaves the depth integrator with a pole at z = 1 (rounded to 1 +- 1e-14): not asymptotically stable
+    ap = Autopilot(speed=SPEED, depth=FLCSpec(ke=0.7, kec=0.2, ku=1.9, flc_mode="absolute"),
+                   pitch=PIDSpec(kp=11459.156, ki=57.29578, kd=5729.578, derivative_filter=0.01))  # fmt: skip
+    report = gate(ap, plant, ActuatorConfig(), sample_time=TS, speed=U0)
+    sector = report.flc_sectors["depth"]
+    assert sector.fe_range[0] == 0.0
+    assert abs(report.spectral_radius - 1.0) < 1e-9  # on the unit circle, to rounding
+    assert not report.stable and not report.passed
+
+
+def _reported():
+    from auvtrack.scenarios.loader import PAPER_EXPERIMENTS, shipped_scenarios
+
+    return [f"paper/{n}" for n in PAPER_EXPERIMENTS] + [n for n in shipped_scenarios() if n.startswith("remus100/")]
+
+
+@pytest.mark.parametrize("name", _reported())
+def test_every_shipped_tuning_replicate_passes_the_gate_where_it_is_compared(name):
+    from auvtrack.comparison import replicate_names
+    from auvtrack.control.certification import require_stable
+
+    sc = load_scenario(name)
+    if sc.stability_gate != "require":
+        pytest.skip(f"{name} reports its gate instead of requiring it (an open-loop manoeuvre)")
+    tuned = [m for family in sc.compare for m in replicate_names(sc, family)[1:]]
+    speed = sc.reference.speed.value or 1.0
+    for m in tuned:  # replicate 0 is gated by every run; the others are pooled into the verdicts
+        require_stable(sc.autopilot(m), sc.vehicle.nominal(), speed=speed, where=f"controllers.{m}",
+                       actuators=sc.actuators, sample_time=sc.simulation.sample_time)  # fmt: skip

@@ -166,12 +166,12 @@ def test_membership_width_changes_the_fuzzy_loops_only_and_batches_must_agree():
     from auvtrack.scenarios import scenario_runs
     from auvtrack.sim.runner import run_batch_specs
 
-    over = {"simulation.duration": 40.0}
-    wide = {**over, "fuzzy_mf_width": 1.5}
+    over = {"simulation.duration": 40.0, "compare": ["PID", "FAPID"]}  # 1.5x wider sets leave the FLC's sector
+    wide = {**over, "fuzzy_mf_width": 1.5}  # unstable where it operates: the gate refuses it there
     base = {r.label: r for r in auvtrack.simulate_all("paper/horizontal", overrides=over)}
     varied = {r.label: r for r in auvtrack.simulate_all("paper/horizontal", overrides=wide)}
     assert np.array_equal(base["PID"].states, varied["PID"].states)  # no fuzzy system in a PID
-    assert not np.array_equal(base["FLC"].states, varied["FLC"].states)
+    assert not np.array_equal(base["FAPID"].states, varied["FAPID"].states)
     sc = load_scenario("paper/horizontal", over)
     a = scenario_runs(sc, ["FLC"])[0]
     b = replace(a, autopilot=a.autopilot.model_copy(update={"mf_width": 1.5}))

@@ -10,7 +10,7 @@ from auvtrack.experiments import results_markdown, run_experiment, summary_json,
 from auvtrack.scenarios.loader import PAPER_EXPERIMENTS
 from auvtrack.stress import run_stress, stress_markdown
 from auvtrack.suite_report import suite_markdown
-from auvtrack.tuning_replicates import format_spread, read_record, record_path, spread_report
+from auvtrack.tuning_replicates import format_spread, range_edges, read_record, record_path, spread_report
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 NAMES = {"speed": "speed", "depth": "depth", "horizontal": "horizontal", "comprehensive": "comprehensive",
@@ -54,7 +54,7 @@ def test_readme_stress_table_matches_a_fresh_run():
 
 def test_readme_tuning_spread_is_the_shipped_record():
     records = read_record(record_path("paper"))
-    assert _block("TUNING-SPREAD") == format_spread(spread_report(records))
+    assert _block("TUNING-SPREAD") == format_spread(spread_report(records), range_edges(records))
     budget = {r["settings"]["budget"] for r in records}
     replicates = 1 + max(r["replicate"] for r in records)
     text = " ".join(README.read_text().split())
@@ -148,6 +148,9 @@ def test_readme_claims_follow_the_stress_table():
     failing = {k for k, r in rows.items() if not r[5].startswith("0.0 %")}
     assert failing == {("added_mass_x1.5", "PIDpaper"), ("sensor_noise", "PIDpaper"), ("cross_current", "DFFL")}
     assert all(rows[k][5].startswith("100.0 %") for k in failing)  # "in every run"
+    kinds = {k: rows[k][5].split(": ", 1)[1] for k in failing}
+    assert kinds == {("added_mass_x1.5", "PIDpaper"): "sustained oscillation",
+                     ("sensor_noise", "PIDpaper"): "saturation", ("cross_current", "DFFL"): "path lost"}  # fmt: skip
     large = {r[3] for k, r in rows.items() if k[0] == "depth_large_steps"}
     assert len({round(float(x), 2) for x in large}) == 1  # every controller scores the same
 
@@ -171,3 +174,34 @@ def test_readme_convergence_claim_is_the_records():
         f"at 192 {agreed[192][0]} of {agreed[192][1]}, at 384 all {agreed[384][1]}" in text
     )
     assert agreed[384][0] == agreed[384][1]
+
+
+def test_readme_claims_on_the_tuned_controllers():
+    from auvtrack.control.bank import default_bank
+    from auvtrack.control.gate.flc import flc_command_reach
+    from auvtrack.scenarios.loader import load_scenario
+
+    text = _text()
+    sc = load_scenario("paper/comprehensive")
+    fapid = [sc.controllers[n] for n in ("FAPID", *(f"FAPID_r{k}" for k in range(1, 5)))]
+    speed = [f.speed.dkp / f.speed.kp for f in fapid]
+    assert 0.2 <= min(speed) and max(speed) <= 0.34
+    assert "dKp/Kp0 between 0.2 and 0.34 in every replicate" in text
+    heading = [getattr(f.heading, f"d{g}") / getattr(f.heading, g) for f in fapid for g in ("kp", "ki", "kd")]
+    assert max(heading) < 0.01 and "heading increments below 1 % of K0" in text
+    # the FLC's heading command reach, as `auvtrack certify paper/comprehensive -c FLC` reports it
+    bank, edges = default_bank()
+    row = sc.autopilot("FLC").pack(sc.actuators, edges)[3]
+    share = flc_command_reach(row, bank) / sc.actuators.tau_r_max
+    assert f"cannot command more than {100 * share:.0f} % of the rudder's range" in text
+    # DFFL has the lowest mean of every controller in the comprehensive case
+    comprehensive = [r for r in _rows() if r[0] == "comprehensive"]
+    assert (
+        min(comprehensive, key=lambda r: r[3][0])[1] == "DFFL"
+        and "DFFL tracks best of all in the comprehensive" in text
+    )
+    # the range edges the claim names are in the shipped tuning's table
+    edges = _column("TUNING-SPREAD", "at a range edge")
+    assert "ki at hi (5 of 5)" in edges["PID speed"] and "Ki at 30 times the paper's in every replicate" in text
+    flc = [v for k, v in edges.items() if k.startswith("FLC")]
+    assert sum("kec at lo" in v for v in flc) >= 2  # "in most stages"

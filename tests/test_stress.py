@@ -46,7 +46,7 @@ def test_rows_round_trip_through_json_and_print_as_a_table():
     assert d["stressed"] is None
     back = StressRow.from_dict(d)
     assert back.case == "c" and math.isnan(back.stressed)
-    assert "| c | PID | 1 | nan | nan | 25.0 % (4) |" in stress_markdown([back])
+    assert "| c | PID | 1 | nan | nan | 25.0 % (4): saturation |" in stress_markdown([back])
 
 
 def test_the_shipped_set_has_the_cases_the_issue_names():

@@ -158,3 +158,14 @@ def test_the_case_hash_ignores_the_library_but_not_the_baseline():
     assert tr.case_hash("paper", "speed", rewritten) == base
     assert tr.case_hash("paper", "speed", {"controllers.PIDpaper.speed.kp": 50.0}) != base  # what is simulated
     assert tr.case_hash("paper", "speed", {"simulation.duration": 150.0}) != base
+
+
+def test_range_edges_name_the_parameters_that_stop_at_their_range():
+    records = tr.read_record(tr.record_path("paper"))
+    pid = next(r for r in records if (r["family"], r["loop"], r["replicate"]) == ("PID", "speed", 0))
+    base = tr._baseline_spec("paper", "speed")
+    at_top = {**pid, "params": {**pid["params"], "ki": base.ki * tuning.PID_RANGE, "kp": base.kp}}
+    inside = {**pid, "params": {**pid["params"], "ki": base.ki, "kp": base.kp}}
+    assert tr.range_edges([at_top])[("PID", "speed")] == ["ki at hi (1 of 1)"]
+    assert tr.range_edges([inside])[("PID", "speed")] == []
+    assert "at a range edge" in tr.format_spread(tr.spread_report([at_top]), tr.range_edges([at_top]))

@@ -20,7 +20,7 @@ from auvtrack.verdicts import hierarchical_bootstrap, margin_delta, pair_verdict
 
 
 def test_comparison_keeps_its_names_for_the_one_definition():
-    assert comparison.verdict is verdicts.verdict
+    assert comparison.pair_verdict is verdicts.pair_verdict  # the comparison decides by the one definition
     assert comparison.RELEVANCE == verdicts.DEFAULT_MARGIN == 0.01
     assert verdicts.MARGINS == (0.005, 0.01, 0.02)
 
@@ -160,3 +160,18 @@ def test_campaign_difference_of_5_percent_names_the_better_controller():
     assert "PID better" in _printed(s)
     assert campaign_verdict(0.10, 0.12, 2.08, 2.19, a="PID", b="FAPID") == "FAPID better"
     assert campaign_verdict(None, math.nan, 2.08, 2.19) == "not distinguishable (no finite pairs)"
+
+
+def test_replicates_of_one_protocol_run_are_resampled_together():
+    # run k of the protocol tunes PID_k and, on top of it, FAPID_k: a replicate effect shared by both, and FAPID
+    # 2 % better than its own PID in every cell. Resampled independently the replicate effects do not cancel.
+    rng = np.random.default_rng(4)
+    run_effect = rng.normal(0.0, 0.05, size=(5, 1))
+    pid = 1.0 + run_effect + rng.normal(0.0, 0.001, size=(5, 24))
+    fapid = 0.98 * pid
+    lo_ind, hi_ind = hierarchical_bootstrap(fapid, pid, seed=1)[1:]
+    hi = hierarchical_bootstrap(fapid, pid, seed=1, paired_replicates=True)[2]
+    assert lo_ind < 0.0 < hi_ind  # independent: "not distinguishable"
+    assert hi < -0.01 * 0.98  # jointly: FAPID better by more than the 1 % margin
+    with pytest.raises(ConfigError, match="paired replicates"):
+        hierarchical_bootstrap(fapid, pid[:3], paired_replicates=True)

@@ -606,7 +606,7 @@ def tune(
                 dask_local=dask_local, on_stage=on_stage,
                 on_candidates=lambda n: progress.advance(bars["cand"], n) if "cand" in bars else None,
             )  # fmt: skip
-        typer.echo(tr.format_spread(result.spread()))
+        typer.echo(tr.format_spread(result.spread(), tr.range_edges(result.records.values(), vehicle)))
         typer.echo(f"{len(result.computed)} stages tuned, {len(result.reused)} reused, in {out}/")
         if write:
             path = _library_path(suite)

@@ -311,6 +311,7 @@ def compare_over_draws(
     seed: int = TEST_SEED,
     n_boot: int = N_BOOT,
     replicates: bool = True,
+    check_stability: bool = True,
     **draw_kwargs: Any,
 ) -> DrawComparison:
     """Run every controller on ``n_draws`` seeded draws of ``scenario`` in one batch; intervals and verdicts.
@@ -318,7 +319,9 @@ def compare_over_draws(
     A tuned family whose library holds its tuning replicates (:func:`replicate_names`) runs every replicate on
     every draw; its value on a draw is the mean over the replicates, and its interval and every pair it is in
     resample the replicates and the draws (:func:`auvtrack.verdicts.hierarchical_bootstrap`), so the spread of the
-    tuning is inside the interval. Failures are counted over every run (replicates x draws).
+    tuning is inside the interval; two replicated families are resampled by protocol run (replicate k of both
+    together). Failures are counted over every run (replicates x draws). A family named together with one of its
+    own replicates (``PID`` and ``PID_r1``) is not expanded: each runs as named.
 
     Parameters
     ----------
@@ -333,13 +336,21 @@ def compare_over_draws(
         Bootstrap resamples.
     replicates : bool
         Run the tuning replicates of each family (default); False: only the families named.
+    check_stability : bool
+        Gate every run controller, each replicate included, on the nominal scenario before any draw (as
+        :func:`auvtrack.sim.build.scenario_runs` gates a run; with the scenario's ``stability_gate = "require"``),
+        so that a replicate the gate refuses is never counted. :mod:`auvtrack.sensitivity` turns it off: it
+        reports a variant that the gate refuses as its own outcome.
     """
     if n_draws < 2:
         raise ValueError("n_draws must be >= 2 for an interval")
     names = list(controllers) if controllers is not None else list(scenario.compare)
     groups = {n: replicate_names(scenario, n) if replicates else [n] for n in names}
+    groups = {n: g if not set(g[1:]) & set(names) else [n] for n, g in groups.items()}  # named replicates run alone
     flat = [m for n in names for m in groups[n]]
     check_draws(scenario, n_draws, len(flat), field="n_draws")  # bounded before any draw is made
+    if check_stability:
+        scenario_runs(scenario, flat, check_stability=True)  # every replicate passes the gate, or nothing runs
     draws = draw_scenarios(scenario, n_draws, seed, **draw_kwargs)
     specs = [spec for sc in draws for spec in scenario_runs(sc, flat, check_stability=False)]
     results = run_batch_specs(specs, scenario.simulation, record=False)
@@ -370,7 +381,8 @@ def compare_over_draws(
         out.intervals[n] = hierarchical_bootstrap(rep[n], zeros, n_boot=n_boot, seed=seed)
     for ia, a in enumerate(names):
         for b in names[ia + 1 :]:
-            p = pair_verdict(rep[a], rep[b], names=(a, b), n_boot=n_boot, seed=seed)
+            joint = len(rep[a]) == len(rep[b]) > 1  # run k of the protocol tuned replicate k of both
+            p = pair_verdict(rep[a], rep[b], names=(a, b), n_boot=n_boot, seed=seed, paired_replicates=joint)
             out.pairs.append(PairVerdict(a, b, p.mean_difference, p.ci95, p.verdict, p.by_margin))
     return out
 

@@ -489,7 +489,9 @@ def _variant(
     except (ConfigError, ValueError) as exc:
         return VariantResult(choice.name, alt.label, overrides, None, dict.fromkeys(keys, "invalid"), {},
                              error=str(exc))  # fmt: skip
-    cmp = compare_over_draws(sc, list(base.compare), n_draws=n_draws, seed=seed, replicates=choice.replicates)
+    cmp = compare_over_draws(
+        sc, list(base.compare), n_draws=n_draws, seed=seed, replicates=choice.replicates, check_stability=False
+    )  # a refused variant is the outcome "unstable", not an error
     unstable = tuple(c for c in refused_by_gate(sc) if c not in refused) if gate and choice.gate else ()
     bad = _nonfinite(cmp) | _nonfinite(baseline)
     outcomes, verdicts = {}, {}

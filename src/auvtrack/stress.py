@@ -191,7 +191,7 @@ def run_stress(
 
 
 def stress_markdown(rows: Sequence[StressRow]) -> str:
-    """A Markdown table of :func:`run_stress`: per case and controller, failure rate and RMSE ratio.
+    """A Markdown table of :func:`run_stress`: per case and controller, failure rate (and kinds) and RMSE ratio.
 
     Parameters
     ----------
@@ -202,8 +202,9 @@ def stress_markdown(rows: Sequence[StressRow]) -> str:
         "|---|---|---|---|---|---|",
     ]
     for r in rows:
+        kinds = ", ".join(k for k, n in r.failures.items() if k != "failed" and n)
         lines.append(
             f"| {r.case} | {r.controller} | {r.nominal:.4g} | {r.stressed:.4g} | {r.ratio:.3g} | "
-            f"{100 * r.failure_rate:.1f} % ({r.runs}) |"
+            f"{100 * r.failure_rate:.1f} % ({r.runs}){': ' + kinds if kinds else ''} |"
         )
     return "\n".join(lines)

@@ -567,22 +567,83 @@ def read_record(path: str | Path) -> list[dict[str, Any]]:
     return list(data["stages"])
 
 
-def format_spread(spreads: Sequence[StageSpread]) -> str:
+EDGE = 0.02  # a tuned parameter within 2 % of its search range (in the unit cube) is "at the edge"
+
+
+def range_edges(records: Sequence[dict[str, Any]] | Any, vehicle: str = "paper") -> dict[tuple[str, str], list[str]]:
+    """Per (family, loop), the tuned parameters that end at an edge of their search range, in how many replicates.
+
+    A replicate's parameter is at an edge when it lies within :data:`EDGE` of either end of its range
+    (:func:`auvtrack.tuning.search_space`, log-scaled ranges measured in the log). Replicates that agree because they
+    all stop at the same edge have found the range, not the optimum: the range should be widened.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Stage records.
+    vehicle : str
+        The tuning suite the records were tuned with.
+
+    Returns
+    -------
+    dict
+        ``{(family, loop): ["ki at hi (5 of 5)", ...]}``, empty lists for stages with no parameter at an edge.
+    """
+    suite = tuning.SUITES[vehicle]
+    records = list(records)
+    pid = {(r["replicate"], r["loop"]): spec_of(r) for r in records if r["family"] == "PID"}
+    counts: dict[tuple[str, str], dict[str, int]] = {}
+    totals: dict[tuple[str, str], int] = {}
+    for r in records:
+        family, loop = r["family"], r["loop"]
+        base = pid[(r["replicate"], loop)] if family == "FAPID" else _baseline_spec(vehicle, loop)
+        spec = spec_of(r)
+        key = (family, loop)
+        totals[key] = totals.get(key, 0) + 1
+        for d in tuning.search_space(family, loop, base, suite):
+            if d.name.startswith("frac_"):  # the FAPID increments' range starts at 0 by design (no increment)
+                scale = {"frac_kp": base.kp, "frac_ki": base.ki, "frac_kd": base.kd if base.kd > 0 else base.kp}
+                value = getattr(spec, "d" + d.name[5:]) / scale[d.name]
+            else:
+                value = getattr(spec, d.name)
+            x = (math.log(value / d.lo) / math.log(d.hi / d.lo)) if d.log else (value - d.lo) / (d.hi - d.lo)
+            side = "lo" if x <= EDGE else "hi" if x >= 1.0 - EDGE else None
+            if side and not (d.name.startswith("frac_") and side == "lo"):
+                label = f"{d.name} at {side}"
+                counts.setdefault(key, {})[label] = counts.setdefault(key, {}).get(label, 0) + 1
+    return {k: [f"{lab} ({n} of {totals[k]})" for lab, n in counts.get(k, {}).items()] for k in totals}
+
+
+@lru_cache(maxsize=16)
+def _baseline_spec(vehicle: str, loop: str):
+    """The baseline's spec of ``loop`` in its tuning case (the centre of the PID's range; no simulation)."""
+    suite = tuning.SUITES[vehicle]
+    scenario, _ = tuning.case_draws(loop, 1, tuning.TUNE_SEED, suite)
+    return getattr(scenario.autopilot(suite.baseline), loop)
+
+
+def format_spread(spreads: Sequence[StageSpread], edges: dict[tuple[str, str], list[str]] | None = None) -> str:
     """A Markdown table of :func:`spread_report`: "do the replicates agree?" answered per stage.
 
     Parameters
     ----------
     spreads : sequence of StageSpread
         The report.
+    edges : dict, optional
+        :func:`range_edges` of the same records: adds a column naming the parameters that end at a range edge.
     """
-    lines = [
-        f"| stage | replicates | min | median | max | (max - min) / median | agree within {RELEVANCE:.0%}? |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    head = f"| stage | replicates | min | median | max | (max - min) / median | agree within {RELEVANCE:.0%}? |"
+    rule = "|---|---|---|---|---|---|---|"
+    if edges is not None:
+        head, rule = head + " at a range edge |", rule + "---|"
+    lines = [head, rule]
     answer = {True: "yes", False: "no", None: "one replicate: cannot tell"}
     for s in spreads:
-        lines.append(
+        line = (
             f"| {s.family} {s.loop} | {len(s.costs)} | {s.min:.4g} | {s.median:.4g} | {s.max:.4g} | "
             f"{s.spread:.2%} | {answer[s.agree]} |"
         )
+        if edges is not None:
+            line += f" {', '.join(edges.get((s.family, s.loop), [])) or '-'} |"
+        lines.append(line)
     return "\n".join(lines)

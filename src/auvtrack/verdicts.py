@@ -153,15 +153,18 @@ def hierarchical_bootstrap(
     n_boot: int = N_BOOT,
     seed: int | np.random.SeedSequence = 0,
     level: float = LEVEL,
+    paired_replicates: bool = False,
 ) -> tuple[float, float, float]:
     """Mean difference A - B over tuning replicates and paired draws, with a two-level bootstrap interval.
 
-    Each bootstrap sample draws, independently and with replacement, R_a replicate indices of A and R_b of B (the
-    tuning seeds of the two families are independent), and n draw indices shared by both (draw i is the same
-    scenario for every controller: the draws are paired); its statistic is the mean over the resampled cells of A
-    minus that of B. The interval is the percentile interval of these statistics, so the spread between tuning
-    replicates is inside it. With R_a = R_b = 1 it is exactly :func:`auvtrack.stats.bootstrap_paired_difference`
-    (same seed, same resamples, same interval).
+    Each bootstrap sample draws, with replacement, R_a replicate indices of A and R_b of B, and n draw indices
+    shared by both (draw i is the same scenario for every controller: the draws are paired); its statistic is the
+    mean over the resampled cells of A minus that of B. The replicate indices are drawn independently for the two
+    families, or, with ``paired_replicates`` (and R_a = R_b), once for both: replicate k of every tuned family
+    comes from the same run k of the tuning protocol (FLC_k and FAPID_k are tuned beside PID_k, FAPID_k on
+    K0 = PID_k), so that run is the unit that is resampled. The interval is the percentile interval of these
+    statistics, so the spread between tuning replicates is inside it. With R_a = R_b = 1 it is exactly
+    :func:`auvtrack.stats.bootstrap_paired_difference` (same seed, same resamples, same interval).
 
     Parameters
     ----------
@@ -175,6 +178,9 @@ def hierarchical_bootstrap(
         Seed of the resampling (same seed, same interval).
     level : float
         Confidence level, in (0, 1).
+    paired_replicates : bool
+        Resample the replicates of A and B jointly (replicate k of both is run k of one protocol; needs
+        R_a = R_b).
 
     Returns
     -------
@@ -192,6 +198,8 @@ def hierarchical_bootstrap(
     keep = np.isfinite(a).all(axis=0) & np.isfinite(b).all(axis=0)
     a, b = a[:, keep], b[:, keep]
     (ra, n), rb = a.shape, b.shape[0]
+    if paired_replicates and ra != rb:
+        raise ConfigError("b", b.shape, f"paired replicates need as many as a's ({ra})")
     if n == 0:
         return math.nan, math.nan, math.nan
     rng = np.random.default_rng(seed)
@@ -207,8 +215,12 @@ def hierarchical_bootstrap(
         for start in range(0, n_boot, block):
             m = min(n_boot, start + block) - start
             # a family with one replicate has nothing to resample (and draws nothing, so the stream stays aligned)
-            abar = a[rng.integers(0, ra, size=(m, ra))].mean(axis=1) if ra > 1 else np.broadcast_to(a, (m, n))
-            bbar = b[rng.integers(0, rb, size=(m, rb))].mean(axis=1) if rb > 1 else np.broadcast_to(b, (m, n))
+            if paired_replicates and ra > 1:  # run k of the protocol: one index for both families
+                k = rng.integers(0, ra, size=(m, ra))
+                abar, bbar = a[k].mean(axis=1), b[k].mean(axis=1)
+            else:
+                abar = a[rng.integers(0, ra, size=(m, ra))].mean(axis=1) if ra > 1 else np.broadcast_to(a, (m, n))
+                bbar = b[rng.integers(0, rb, size=(m, rb))].mean(axis=1) if rb > 1 else np.broadcast_to(b, (m, n))
             j = rng.integers(0, n, size=(m, n))
             means[start : start + m] = np.take_along_axis(abar - bbar, j, axis=1).mean(axis=1)
         mean = float(a.mean() - b.mean())
@@ -265,6 +277,7 @@ def pair_verdict(
     seed: int | np.random.SeedSequence = 0,
     margin: float = DEFAULT_MARGIN,
     margins: tuple[float, ...] = MARGINS,
+    paired_replicates: bool = False,
 ) -> PairResult:
     """Interval (:func:`hierarchical_bootstrap`) and verdicts of a pair, at ``margin`` and at every one of ``margins``.
 
@@ -284,12 +297,14 @@ def pair_verdict(
         Relative margin of the headline verdict [-].
     margins : tuple of float
         Relative margins of ``by_margin`` [-].
+    paired_replicates : bool
+        Resample the two families' replicates jointly (:func:`hierarchical_bootstrap`).
 
     Returns
     -------
     PairResult
     """
-    mean, lo, hi = hierarchical_bootstrap(a, b, n_boot=n_boot, seed=seed)
+    mean, lo, hi = hierarchical_bootstrap(a, b, n_boot=n_boot, seed=seed, paired_replicates=paired_replicates)
     ma, mb = _finite_mean(a), _finite_mean(b)
     na, nb = names
     return PairResult(

@@ -71,9 +71,9 @@ def scenario_runs(
     controllers : iterable of str, optional
         Controller families to run (default: the scenario's ``compare`` list).
     check_stability : bool
-        With ``True`` (default) and ``stability_gate = "require"``, every PID/FAPID loop must pass the exact vertex
-        test of its reachable gains on the nominal vehicle
-        (:func:`auvtrack.control.certification.require_stable`), else :class:`auvtrack.errors.ConfigError`.
+        With ``True`` (default) and ``stability_gate = "require"``, every controller must be stable on the nominal
+        vehicle by the discrete gate's one standard for every family (:mod:`auvtrack.control.gate`;
+        :func:`auvtrack.control.certification.require_stable`), else :class:`auvtrack.errors.ConfigError`.
     """
     names = list(controllers) if controllers is not None else list(scenario.compare)
     reference = sample_references(scenario.reference, scenario.simulation)

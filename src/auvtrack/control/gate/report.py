@@ -39,6 +39,10 @@ _METHOD = {
     "DFFL": "DFFL linearisation",
 }
 _FAPID_BOX = "FAPID reachable gains (box: the projection binds)"
+# A point is stable only if its spectral radius is below 1 by more than rounding: an FLC slope corner on a flat
+# part of the rule surface (fe = 0) leaves an integrating state with a pole at exactly z = 1, which the eigenvalue
+# solver puts at 1 +- 1e-14; such a loop is not asymptotically stable and is refused.
+STABILITY_MARGIN = 1e-9
 
 
 @dataclass(frozen=True)
@@ -48,7 +52,7 @@ class GateReport:
     Attributes
     ----------
     stable : bool
-        Every vertex's closed loop has spectral radius < 1.
+        Every point's closed loop has spectral radius < 1 - ``STABILITY_MARGIN`` (1e-9).
     spectral_radius : float
         Largest spectral radius over the vertices.
     dominant_eigenvalue : complex
@@ -235,7 +239,7 @@ def gate(
         slopes = {loop: v for loop, (kind, v) in point.items() if kind == "slopes"}
         cl = discrete_closed_loop(autopilot, plant, actuators, gains=gains or None, flc_slopes=slopes or None, **kw)
         rho = cl.spectral_radius
-        stable &= rho < 1.0
+        stable &= rho < 1.0 - STABILITY_MARGIN
         if best is None or rho > best[0]:
             best = (rho, cl, {loop: v for loop, (_, v) in point.items()})
         for name, ol in cl.open_loops.items():
@@ -249,8 +253,8 @@ def gate(
     margins = {name: _worst(ms) for name, ms in per_loop.items()}
     sectors = {
         loop: FlcSlopeBox(
-            loop, b.fe, b.fec, b.fe_range, b.fec_range, tuple(radii[loop]), bool(max(radii[loop]) < 1.0),
-            b.en_max, b.ecn_max,
+            loop, b.fe, b.fec, b.fe_range, b.fec_range, tuple(radii[loop]),
+            bool(max(radii[loop]) < 1.0 - STABILITY_MARGIN), b.en_max, b.ecn_max,
         )
         for loop, b in sectors.items()
     }  # fmt: skip
