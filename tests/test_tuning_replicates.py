@@ -118,7 +118,7 @@ def test_spread_answers_whether_the_replicates_agree_within_the_margin():
 @pytest.mark.parametrize(
     "args, option",
     [(("--replicates", "0"), "--replicates"), (("--budget", "-1"), "--budget"), (("--dask-local", "0"), "--dask-local"),
-     (("--replicates", "2", "--write"), "--write")],
+     (("--family", "FLC", "--write"), "--write")],
 )  # fmt: skip
 def test_cli_validates_the_replicate_options_before_any_work(cli, args, option):
     code, _, err = cli("tune", *args)

@@ -539,8 +539,8 @@ def tune(
 ) -> None:
     """Re-run the fair tuning protocol of the PID, FLC and FAPID families (see auvtrack.tuning).
 
-    With --replicates, --budget, --out, --dask-local or --scheduler every stage is tuned R times into a resumable
-    stage directory (see auvtrack.tuning_replicates) and the spread of the replicates' costs is printed.
+    Every stage is tuned R times (default 5) at the suite's budget into a resumable stage directory (see
+    auvtrack.tuning_replicates); the spread of the replicates' costs and the parameters at a range edge are printed.
     \f
     Parameters
     ----------
@@ -572,64 +572,47 @@ def tune(
             _fail(f"--family: must be one of {', '.join(tuning.FAMILIES)} (got {f!r})")
     if write and sorted(families) != sorted(tuning.FAMILIES):
         _fail(f"--write rewrites the whole tuned section (PID, FLC and FAPID): drop --family (got {families})")
-    if any(v is not None for v in (replicates, budget, out, dask_local, scheduler)):
-        from auvtrack import tuning_replicates as tr
+    from auvtrack import tuning_replicates as tr
 
-        checks = (("--replicates", replicates, 1), ("--budget", budget, 1), ("--dask-local", dask_local, 1))
-        for name, value, least in checks:
-            if value is not None and value < least:
-                _fail(f"{name}: must be >= {least} (got {value})")
-        if scheduler is not None and dask_local is not None:
-            _fail("--scheduler: give either --scheduler or --dask-local, not both")
-        out = out if out is not None else Path("tune") / vehicle
-        _check_out(out)
-        from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    checks = (("--replicates", replicates, 1), ("--budget", budget, 1), ("--dask-local", dask_local, 1))
+    for name, value, least in checks:
+        if value is not None and value < least:
+            _fail(f"{name}: must be >= {least} (got {value})")
+    if scheduler is not None and dask_local is not None:
+        _fail("--scheduler: give either --scheduler or --dask-local, not both")
+    out = out if out is not None else Path("tune") / vehicle
+    _check_out(out)
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-        n_rep = tr.REPLICATES if replicates is None else replicates
-        with _progress(
-            _console(), TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-        ) as progress:  # fmt: skip
-            bars: dict[str, int] = {}  # rich task ids
-            each = tuning.N_ADMISSIBLE if budget is None else budget
-
-            def on_stage(stage, n_done: int, n_total: int) -> None:
-                if stage is None:  # the plan: reused stages count as done, without skewing the ETA
-                    bars["stages"] = progress.add_task("stages", total=n_total, completed=n_done)
-                    if dask_local is None and scheduler is None:  # candidates are counted in this process only
-                        bars["cand"] = progress.add_task("admissible candidates", total=(n_total - n_done) * each)
-                else:
-                    progress.advance(bars["stages"])
-
-            result = tr.tune_replicates(
-                out, replicates=n_rep, budget=each, families=families, vehicle=vehicle, scheduler=scheduler,
-                dask_local=dask_local, on_stage=on_stage,
-                on_candidates=lambda n: progress.advance(bars["cand"], n) if "cand" in bars else None,
-            )  # fmt: skip
-        typer.echo(tr.format_spread(result.spread(), tr.range_edges(result.records.values(), vehicle)))
-        typer.echo(f"{len(result.computed)} stages tuned, {len(result.reused)} reused, in {out}/")
-        if write:
-            path = _library_path(suite)
-            tuning.write_tuned(tr.tune_results(result.records.values()), path, suite.baseline, budget=each,
-                               replicates=n_rep)  # fmt: skip
-            tr.write_record(result.records.values(), tr.record_path(vehicle))
-            typer.echo(f"wrote {path} (replicate k >= 1 of a family as <family>_r<k>) and {tr.record_path(vehicle)}")
-        return
-    from rich.progress import BarColumn, TextColumn, TimeRemainingColumn
-
+    n_rep = tr.REPLICATES if replicates is None else replicates
     with _progress(
-        _console(), TextColumn("[bold]tuning"), BarColumn(),
-        TextColumn("{task.completed}/{task.total} admissible candidates"), TimeRemainingColumn(),
+        _console(), TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+        TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
     ) as progress:  # fmt: skip
-        stages = len(set(families) | {"PID"}) * len(suite.cases)  # the PID baseline is always tuned first
-        task = progress.add_task("tuning", total=stages * tuning.N_ADMISSIBLE)
-        results = tuning.tune_all(families, suite=suite, progress=lambda n: progress.advance(task, n))
-    text = tuning.tuned_section(results, suite.baseline)
-    typer.echo(text)
+        bars: dict[str, int] = {}  # rich task ids
+        each = suite.budget if budget is None else budget
+
+        def on_stage(stage, n_done: int, n_total: int) -> None:
+            if stage is None:  # the plan: reused stages count as done, without skewing the ETA
+                bars["stages"] = progress.add_task("stages", total=n_total, completed=n_done)
+                if dask_local is None and scheduler is None:  # candidates are counted in this process only
+                    bars["cand"] = progress.add_task("admissible candidates", total=(n_total - n_done) * each)
+            else:
+                progress.advance(bars["stages"])
+
+        result = tr.tune_replicates(
+            out, replicates=n_rep, budget=each, families=families, vehicle=vehicle, scheduler=scheduler,
+            dask_local=dask_local, on_stage=on_stage,
+            on_candidates=lambda n: progress.advance(bars["cand"], n) if "cand" in bars else None,
+        )  # fmt: skip
+    typer.echo(tr.format_spread(result.spread(), tr.range_edges(result.records.values(), vehicle)))
+    typer.echo(f"{len(result.computed)} stages tuned, {len(result.reused)} reused, in {out}/")
     if write:
         path = _library_path(suite)
-        tuning.write_tuned(results, path, suite.baseline)
-        typer.echo(f"wrote {path}")
+        tuning.write_tuned(tr.tune_results(result.records.values()), path, suite.baseline, budget=each,
+                           replicates=n_rep)  # fmt: skip
+        tr.write_record(result.records.values(), tr.record_path(vehicle))
+        typer.echo(f"wrote {path} (replicate k >= 1 of a family as <family>_r<k>) and {tr.record_path(vehicle)}")
 
 
 def _library_path(suite) -> Path:

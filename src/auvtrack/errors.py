@@ -7,6 +7,7 @@ exit code 2; library code never calls ``sys.exit``.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -119,10 +120,13 @@ def unknown_name(field: str, name: Any, known: Iterable[str], noun: str = "name"
     close = difflib.get_close_matches(str(name), known, n=3, cutoff=0.6)
     if not close and isinstance(name, str):  # a case slip (REMUS100) is the commonest typo
         close = [k for k in known if k.lower() == name.lower()]
+    families = [k for k in known if not re.search(r"_r\d+$", str(k))]  # tuning replicates F_r<k> of a family F
     if close:
         hint = f"did you mean {' or '.join(repr(c) for c in close)}?"
     elif len(known) <= 12:
         hint = f"known: {', '.join(known)}"
+    elif len(families) <= 12:
+        hint = f"known: {', '.join(families)} and their tuning replicates (<name>_r1, ...)"
     else:  # a long list on one line helps nobody: say where to look
-        hint = f"{len(known)} are known (`auvtrack list` shows the shipped ones)"
+        hint = f"{len(known)} are known (`auvtrack list` shows the shipped scenarios and campaigns)"
     return ConfigError(field, name, f"unknown {noun}; {hint}")

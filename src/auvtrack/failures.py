@@ -11,12 +11,13 @@ A run fails in one or more of four ways, judged from its summary (the kernel's a
     (5 m). Only the late window counts: shipped experiments start up to 10 m off their path and recover, so the
     start transient is not a loss. 5 m is twice the largest late-window error of any healthy shipped closed-loop
     run (2.47 m, the paper's depth experiment read per radian; 2.41 m on the REMUS lawnmower; 2.36 m on the
-    comprehensive experiment, waves included); the FLC's run 671 of the hydrodynamic campaign has 9.6 m.
+    comprehensive experiment, waves included); the FLC of the controllers the hydrodynamic campaign ran before the
+    slope-sector gate (tests/data/pinned_controllers.toml) has 9.6 m in its run 671.
 ``sustained oscillation``
     The RMS of the wrapped heading error over the late window exceeds ``OSCILLATION_HEADING`` (20 deg), i.e. a
     heading swinging by about +-28 deg or more (a sine's amplitude is sqrt(2) times its RMS) a quarter of the run
     after the start. Healthy shipped closed-loop runs stay below 10 deg (9.6 deg at most: the paper PID on the
-    comprehensive experiment, in waves); the FLC's worst run of the hydrodynamic campaign (671), a +-150 deg
+    comprehensive experiment, in waves); that FLC's run 671 (``tests/test_failures.py``), a +-150 deg
     oscillation, has 118 deg. A heading error that large cannot be a transient of the start any more, and a
     reference path has no turn that a tracker lags by 20 deg for a quarter of the run.
 ``saturation``

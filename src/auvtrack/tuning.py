@@ -65,8 +65,8 @@ from auvtrack.sim.runner import RunSpec, run_batch_specs
 
 TUNE_SEED = 20250926  # the paper's publication date
 N_TUNE_DRAWS = 3
-N_ADMISSIBLE = 96
-MAX_PROPOSALS = 20 * N_ADMISSIBLE
+N_ADMISSIBLE = 384  # the paper suite's budget: every stage's 5 replicates agree within 1 % from here (96: 2 of 9)
+MAX_PROPOSALS = 1920  # a cap on the proposals of a stage (no stage of the shipped tunings reached it)
 POPSIZE = 12
 EFFORT_WEIGHT = 1.0
 OVERSHOOT_CAP = 0.25  # of the step, on the speed and depth cases
@@ -97,6 +97,8 @@ class TuningSuite:
         The shipped controller library whose tuned section ``--write`` rewrites (folder, file).
     pid_gains : dict
         The PID gains tuned on each loop (a gain the baseline does not use, zero, stays zero).
+    budget : int
+        Admissible candidates per stage that ``auvtrack tune`` uses by default (the shipped library's).
     """
 
     cases: dict[str, str]
@@ -106,6 +108,7 @@ class TuningSuite:
     flc_mode: dict[str, str]
     library: tuple[str, str]
     pid_gains: dict[str, tuple[str, ...]]
+    budget: int = N_ADMISSIBLE
 
 
 PAPER_SUITE = TuningSuite(
@@ -125,6 +128,7 @@ REMUS_SUITE = TuningSuite(
     flc_mode={"speed": "incremental", "depth": "absolute", "heading": "absolute"},
     library=("remus100", "controllers.toml"),
     pid_gains={"speed": ("kp", "ki"), "depth": ("kp", "ki"), "heading": ("kp", "ki", "kd")},  # Fossen's depth PI
+    budget=96,  # shipped at 96: its FLC speed replicates do not agree there (nor at 192, partly run)
 )
 SUITES = {"paper": PAPER_SUITE, "remus100": REMUS_SUITE}
 TUNING_CASES = PAPER_SUITE.cases

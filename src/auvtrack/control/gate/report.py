@@ -42,7 +42,7 @@ _FAPID_BOX = "FAPID reachable gains (box: the projection binds)"
 # A point is stable only if its spectral radius is below 1 by more than rounding: an FLC slope corner on a flat
 # part of the rule surface (fe = 0) leaves an integrating state with a pole at exactly z = 1, which the eigenvalue
 # solver puts at 1 +- 1e-14; such a loop is not asymptotically stable and is refused.
-STABILITY_MARGIN = 1e-9
+STABILITY_MARGIN = 1e-12
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ class GateReport:
     Attributes
     ----------
     stable : bool
-        Every point's closed loop has spectral radius < 1 - ``STABILITY_MARGIN`` (1e-9).
+        Every point's closed loop has spectral radius < 1 - ``STABILITY_MARGIN`` (1e-12).
     spectral_radius : float
         Largest spectral radius over the vertices.
     dominant_eigenvalue : complex
