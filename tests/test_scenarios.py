@@ -163,8 +163,10 @@ def test_shipped_scenarios_load():
     assert "paper/controllers" not in shipped_scenarios()  # the library is not a scenario
     for n in PAPER_EXPERIMENTS:
         sc = load_scenario(f"paper/{n}")
-        # the paper's three controllers, and the paper's printed gains beside them
-        assert sc.name == n and sc.paper_nrmse and set(sc.paper_nrmse) | {"PIDpaper"} == set(sc.compare)
+        # the paper's three controllers, the paper's printed gains beside them, and the families the paper left
+        # out of this experiment where they apply (DFFL, FLC)
+        assert sc.name == n and sc.paper_nrmse and set(sc.paper_nrmse) | {"PIDpaper"} <= set(sc.compare)
+        assert set(sc.compare) - set(sc.paper_nrmse) - {"PIDpaper"} <= {"DFFL", "FLC"}
         assert math.fsum(sc.paper_nrmse.values()) == pytest.approx(1.0, abs=1.5e-3)
 
 

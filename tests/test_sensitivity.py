@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from auvtrack.cli import app
 from auvtrack.comparison import PairVerdict
+from auvtrack.scenarios.loader import load_scenario
 from auvtrack.sensitivity import (
     CHOICES,
     OUTCOMES,
@@ -78,9 +79,10 @@ NOOP = (
 def test_a_choice_that_changes_nothing_survives_everywhere():
     report = sensitivity(["speed"], n_draws=3, choices=NOOP, gate=False)
     rows = report.table()
-    assert len(rows) == 6  # 4 controllers: 6 pairs
+    n = len(load_scenario("paper/speed").compare)
+    assert len(rows) == n * (n - 1) // 2  # every pair of the experiment's controllers
     assert all(r["same Ts"] == "survives" and r["trim"] == "survives" for r in rows)
-    assert report.summary_counts()["survives"] == 12
+    assert report.summary_counts()["survives"] == 2 * len(rows)
     assert set(report.summary_counts()) == set(OUTCOMES)
 
 

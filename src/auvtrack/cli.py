@@ -571,7 +571,7 @@ def tune(
         if f not in tuning.FAMILIES:
             _fail(f"--family: must be one of {', '.join(tuning.FAMILIES)} (got {f!r})")
     if write and sorted(families) != sorted(tuning.FAMILIES):
-        _fail(f"--write rewrites the whole tuned section (PID, FLC and FAPID): drop --family (got {families})")
+        _fail(f"--write: rewrites the whole tuned section (PID, FLC and FAPID): drop --family (got {families})")
     from auvtrack import tuning_replicates as tr
 
     checks = (("--replicates", replicates, 1), ("--budget", budget, 1), ("--dask-local", dask_local, 1))

@@ -126,7 +126,7 @@ def unknown_name(field: str, name: Any, known: Iterable[str], noun: str = "name"
     elif len(known) <= 12:
         hint = f"known: {', '.join(known)}"
     elif len(families) <= 12:
-        hint = f"known: {', '.join(families)} and their tuning replicates (<name>_r1, ...)"
+        hint = f"known: {', '.join(families)}, <family>_r<k> (tuning replicates)"
     else:  # a long list on one line helps nobody: say where to look
         hint = f"{len(known)} are known (`auvtrack list` shows the shipped scenarios and campaigns)"
     return ConfigError(field, name, f"unknown {noun}; {hint}")
