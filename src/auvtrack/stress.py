@@ -22,11 +22,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from auvtrack.comparison import TEST_SEED, compare_over_draws
 from auvtrack.scenarios.loader import load_scenario
 from auvtrack.scenarios.schema import Scenario
+from auvtrack.verdicts import finite_mean
 
 __all__ = ["STRESS_DRAWS", "STRESS_SET", "StressCase", "StressRow", "run_stress", "stress_markdown"]
 
@@ -139,11 +138,6 @@ class StressRow:
         return cls(**{**data, **floats})
 
 
-def _finite_mean(x: np.ndarray) -> float:
-    x = x[np.isfinite(x)]
-    return float(x.mean()) if x.size else math.nan
-
-
 def run_stress(
     cases: Sequence[StressCase] = STRESS_SET,
     *,
@@ -179,8 +173,8 @@ def run_stress(
         for name in base.compare:
             runs = stressed.replicate_values[name].size
             fails = stressed.failures[name]
-            mean_n = _finite_mean(nominal.replicate_values[name].ravel())
-            mean_s = _finite_mean(stressed.replicate_values[name].ravel())
+            mean_n = finite_mean(nominal.replicate_values[name].ravel())
+            mean_s = finite_mean(stressed.replicate_values[name].ravel())
             rows.append(StressRow(
                 case.name, name, base.metric, mean_n, mean_s, mean_s / mean_n if mean_n > 0 else math.nan,
                 fails["failed"] / runs, dict(fails), runs,

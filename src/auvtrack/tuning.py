@@ -459,42 +459,6 @@ def tune_loop(
     return TuneResult(family, loop, best_spec, best_cost, float(baseline.mean()), n_eval, n_rejected, n_prop)
 
 
-def tune_all(
-    families: Sequence[str] = FAMILIES,
-    loops: Sequence[str] = ("speed", "depth", "heading"),
-    suite: TuningSuite = PAPER_SUITE,
-    **kwargs: Any,
-) -> list[TuneResult]:
-    """Tune every family on every loop in the protocol's order (PID first; see module doc).
-
-    Parameters
-    ----------
-    families : sequence of str
-        Families to tune. PID is always tuned first: the other families run with the tuned PID on the other loops,
-        and FAPID takes it as K0.
-    loops : sequence of str
-        Loops to tune.
-    suite : TuningSuite
-        The vehicle (default: the paper's).
-    **kwargs
-        Passed on to :func:`tune_loop` (``n_admissible``, ``seed``, ``progress``).
-    """
-    cases = {lp: tuning_case(lp, suite=suite) for lp in loops}
-    results: list[TuneResult] = []
-    pid: dict[str, LoopSpec] = {}
-    if "PID" in families or any(f != "PID" for f in families):
-        for lp in loops:
-            r = tune_loop("PID", lp, case=cases[lp], suite=suite, **kwargs)
-            pid[lp] = r.spec
-            if "PID" in families:
-                results.append(r)
-    for family in families:
-        if family == "PID":
-            continue
-        results += [tune_loop(family, lp, others=pid, case=cases[lp], suite=suite, **kwargs) for lp in loops]
-    return results
-
-
 TUNED_MARKER = "# --- tuned families"
 _BASELINE_LABEL = {"PIDpaper": "paper PID"}  # how the comments of the paper's library have always named it
 

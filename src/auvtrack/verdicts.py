@@ -33,6 +33,7 @@ __all__ = [
     "MARGINS",
     "N_BOOT",
     "PairResult",
+    "finite_mean",
     "hierarchical_bootstrap",
     "margin_delta",
     "margin_label",
@@ -262,7 +263,19 @@ class PairResult:
     by_margin: dict[str, str] = field(default_factory=dict)
 
 
-def _finite_mean(x: np.ndarray) -> float:
+def finite_mean(x: np.ndarray) -> float:
+    """Mean of the finite entries of ``x``: a controller's mean over its runs that did not diverge.
+
+    Parameters
+    ----------
+    x : array_like
+        Metric values (any unit; NaN or inf for a diverged run).
+
+    Returns
+    -------
+    float
+        Their mean in the same unit, NaN if none is finite.
+    """
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     return float(x.mean()) if x.size else math.nan
@@ -305,7 +318,7 @@ def pair_verdict(
     PairResult
     """
     mean, lo, hi = hierarchical_bootstrap(a, b, n_boot=n_boot, seed=seed, paired_replicates=paired_replicates)
-    ma, mb = _finite_mean(a), _finite_mean(b)
+    ma, mb = finite_mean(a), finite_mean(b)
     na, nb = names
     return PairResult(
         a=na,
